@@ -1,0 +1,37 @@
+# The two commands a newcomer needs: `make demo` (the main job) and `make test`.
+# Both create .venv and install everything on first use; later runs reuse it.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.mjnav-installed
+export MUJOCO_GL ?= egl
+
+.PHONY: setup demo test test-all lint format bench clean
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install -q torch==2.13.0
+	$(BIN)/python -m pip install -q -e '.[all]'
+	@touch $(STAMP)
+
+setup: $(STAMP)
+
+demo: $(STAMP)  ## the main job: scenes, reference agents, Rerun recordings, a short training run
+	$(BIN)/mjnav demo --out runs/demo
+
+test: $(STAMP)  ## the test suite (slow tests excluded; `make test-all` runs them too)
+	$(BIN)/python -m pytest -q
+
+test-all: $(STAMP)
+	$(BIN)/python -m pytest -q -m ""
+
+lint: $(STAMP)
+	$(BIN)/ruff check .
+	$(BIN)/ruff format --check .
+
+format: $(STAMP)
+	$(BIN)/ruff check --fix .
+	$(BIN)/ruff format .
+
+clean:
+	rm -rf runs build dist *.egg-info

@@ -1,0 +1,40 @@
+"""CResT agent for mjnav: model, RL training and evaluation (needs the `agent` extra)."""
+
+try:
+    import torch  # noqa: F401
+except ImportError as err:  # pragma: no cover - depends on the install
+    raise ImportError(
+        "agents.crest needs PyTorch; install the agent extra: pip install 'mjnav[agent]'"
+    ) from err
+
+from agents.crest.config import CrestConfig
+from agents.crest.factory import (
+    VARIANT_FIELDS,
+    VARIANTS,
+    build_policy,
+    config_dict,
+    make_policy,
+    variant_config,
+)
+from agents.crest.policy import (
+    ActResult,
+    CrestPolicy,
+    RandomPolicy,
+    RecurrentPolicy,
+    RecurrentState,
+)
+
+__all__ = [
+    "VARIANTS",
+    "VARIANT_FIELDS",
+    "ActResult",
+    "CrestConfig",
+    "CrestPolicy",
+    "RandomPolicy",
+    "RecurrentPolicy",
+    "RecurrentState",
+    "build_policy",
+    "config_dict",
+    "make_policy",
+    "variant_config",
+]

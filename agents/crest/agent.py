@@ -1,0 +1,104 @@
+"""A trained policy as a single-env agent (``reset()``, ``act(obs, info)``), greedy as VTNet evaluates."""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+import torch.nn.functional as F
+from gymnasium import spaces
+
+from agents.crest import checkpoint as ckpt
+from agents.crest.policy import RecurrentPolicy
+
+
+class CrestAgent:
+    """Steps a ``RecurrentPolicy`` on one env, carrying its recurrent state between calls.
+
+    Args:
+        policy: The policy (put in ``eval()`` mode here: no Random Mask, no dropout).
+        image_size: (H, W) the policy was trained on; other ``rgb`` sizes are resized to it
+            (area interpolation), so a 64 px policy also runs in a 224 px recording.
+        deterministic: Greedy (argmax) actions; False samples from the policy.
+    """
+
+    def __init__(
+        self,
+        policy: RecurrentPolicy,
+        *,
+        image_size: tuple[int, int] | None = None,
+        deterministic: bool = True,
+    ) -> None:
+        self.policy = policy.eval()
+        self.image_size = image_size
+        self.deterministic = deterministic
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget the episode (call after ``env.reset``)."""
+        self.state = self.policy.initial_state(1)
+        self._start = True
+
+    @torch.no_grad()
+    def act(self, obs: dict[str, Any], info: dict[str, Any] | None = None) -> int:
+        """The action for one (unbatched) observation."""
+        batch: dict[str, Any] = {}
+        for key in self.policy.obs_keys:
+            if key not in obs:
+                raise KeyError(
+                    f"observation lacks {key!r}; this agent needs {list(self.policy.obs_keys)}: "
+                    f"create the env with observations including {key!r}"
+                )
+            v = torch.as_tensor(np.asarray(obs[key]))[None]
+            if key == "rgb" and self.image_size is not None and tuple(v.shape[1:3]) != self.image_size:
+                v = F.interpolate(v.permute(0, 3, 1, 2).float(), size=self.image_size, mode="area")
+                v = v.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1)
+            batch[key] = v
+        start = torch.tensor([self._start])
+        res = self.policy.act(batch, self.state, start, deterministic=self.deterministic)
+        self.state = res.state
+        self._start = False
+        return int(res.action[0])
+
+
+def policy_space(doc: dict[str, Any], base: spaces.Dict | None = None) -> spaces.Dict:
+    """The observation space a checkpoint's policy was built for (rgb at its render size)."""
+    size = int(doc["env"]["render_size"])
+    out: dict[str, spaces.Space] = dict(base.spaces) if base is not None else {}
+    out["rgb"] = spaces.Box(0, 255, (size, size, 3), np.uint8)
+    out["target"] = spaces.Discrete(22)
+    out["detections"] = spaces.Box(0.0, 1.0, (22, 6), np.float32)
+    return spaces.Dict(out)
+
+
+def load_agent(
+    path: str | os.PathLike[str], env: gym.Env | None = None, *, deterministic: bool = True
+) -> CrestAgent:
+    """Load a training checkpoint as a greedy agent (``mjnav record --agent checkpoint:PATH``).
+
+    Args:
+        path: A ``last.pt`` or ``best.pt`` written by ``agents.crest.train``.
+        env: The env it will act in; only its observation keys are checked (the image is resized
+            to the checkpoint's size when they differ).
+        deterministic: Greedy actions (the evaluation protocol).
+
+    Raises:
+        CheckpointError: unreadable, foreign or mismatched checkpoint.
+        ValueError: the env lacks an observation the policy needs.
+    """
+    doc = ckpt.load(path)
+    space = policy_space(doc)
+    policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(6))
+    if env is not None:
+        have = set(env.observation_space.spaces)
+        missing = [k for k in policy.obs_keys if k not in have]
+        if missing:
+            raise ValueError(
+                f"the env lacks observations {missing} that checkpoint {path} needs "
+                f"({list(policy.obs_keys)}); create it with observations={tuple(policy.obs_keys)}"
+            )
+    size = int(doc["env"]["render_size"])
+    return CrestAgent(policy, image_size=(size, size), deterministic=deterministic)

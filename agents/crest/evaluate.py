@@ -1,0 +1,321 @@
+"""``python -m agents.crest.evaluate``: greedy evaluation on a fixed episode list, in the paper's Table 1 layout.
+
+Episode lists: ``val`` and ``test`` are mjnav's shipped lists (``mjnav.episodes.load``, 250 per
+scene kind); ``train`` is a fixed, seeded sample from the scenes the checkpoint was trained on
+(250 per kind spread over those scenes, the rule of ``mjnav.episodes.generate``). ``--episodes N``
+takes the first N of the list *spread across kinds*: the kinds' sub-lists (in list order) are
+interleaved round-robin, so N = 40 gives 10 per kind.
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+#: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
+TRAIN_SAMPLE_SEED = 7
+
+
+def _kind(scene: str) -> str:
+    from mjnav.layout import parse_name
+
+    return parse_name(scene)[0]
+
+
+def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:
+    """The first ``n`` episodes, interleaving the kinds' sub-lists round-robin (all if None)."""
+    if n is None or n >= len(episodes):
+        return list(episodes)
+    groups: dict[str, list[Any]] = {}
+    for e in episodes:
+        groups.setdefault(_kind(e.scene), []).append(e)
+    out: list[Any] = []
+    i = 0
+    while len(out) < n:
+        for g in groups.values():
+            if i < len(g) and len(out) < n:
+                out.append(g[i])
+        i += 1
+    return out
+
+
+def train_episodes(scenes: Sequence[str], *, per_kind: int = 250, seed: int = TRAIN_SAMPLE_SEED) -> list[Any]:
+    """A fixed sample of episodes in the given (training) scenes: ``per_kind`` per scene kind.
+
+    Episode ``i`` of a scene is ``env.reset(seed=hash(seed, scene, i))``, so the list depends only
+    on the scenes, ``seed`` and ``per_kind``.
+    """
+    from mjnav.env import ObjectNavEnv
+    from mjnav.episodes import Episode
+
+    by_kind: dict[str, list[str]] = {}
+    for s in scenes:
+        by_kind.setdefault(_kind(s), []).append(s)
+    out: list[Any] = []
+    env = ObjectNavEnv(scenes=list(scenes), observations=("target",), scene_cache_size=1)
+    try:
+        for kind_scenes in by_kind.values():
+            for k, scene in enumerate(kind_scenes):
+                count = per_kind // len(kind_scenes) + (1 if k < per_kind % len(kind_scenes) else 0)
+                for i in range(count):
+                    digest = hashlib.sha256(f"{seed}/train/{scene}/{i}".encode()).digest()
+                    _, info = env.reset(
+                        seed=int.from_bytes(digest[:4], "little"), options={"scene": scene}
+                    )
+                    out.append(
+                        Episode(
+                            episode_id=f"train/{scene}/{i}",
+                            scene=scene,
+                            target=info["target_name"],
+                            start_pose=tuple(float(v) for v in info["pose"]),
+                            optimal_length=int(info["optimal_length"]),
+                        )
+                    )
+    finally:
+        env.close()
+    return out
+
+
+def episode_list(split: str, n: int | None = None, *, train_scenes: Sequence[str] | None = None) -> list[Any]:
+    """The fixed episodes of ``split`` (first ``n`` spread across kinds).
+
+    Raises:
+        ValueError: unknown split, or ``train`` without ``train_scenes``.
+    """
+    import mjnav
+
+    if split == "train":
+        if not train_scenes:
+            raise ValueError("split 'train' needs the training scenes (from the checkpoint or --scenes)")
+        from mjnav.config import resolve_scenes
+
+        names = resolve_scenes(list(train_scenes) if not isinstance(train_scenes, str) else train_scenes)
+        kinds = {_kind(s) for s in names}
+        per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
+        return spread(train_episodes(names, per_kind=min(per_kind, 250)), n)
+    if split not in ("val", "test"):
+        raise ValueError(f"unknown split {split!r}; valid: train, val, test")
+    try:
+        eps = mjnav.episodes.load(split)
+    except FileNotFoundError:
+        per_kind = 250 if n is None else math.ceil(n / 4)
+        print(
+            f"warning: no shipped {split} episode list; generating {per_kind} per kind",
+            file=sys.stderr,
+        )
+        eps = mjnav.episodes.generate(split, per_kind=per_kind)
+    return spread(eps, n)
+
+
+def run_episodes(
+    env: gym.Env,
+    agent: Any,
+    episodes: Sequence[Any],
+    *,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Replay ``episodes`` with ``agent`` (``reset()``, ``act(obs, info)``); one record each.
+
+    Episodes run grouped by scene (each scene compiles once); records keep the list's order.
+    """
+    order = sorted(range(len(episodes)), key=lambda i: episodes[i].scene)
+    records: list[dict[str, Any] | None] = [None] * len(episodes)
+    for i in order:
+        ep = episodes[i]
+        obs, info = env.reset(options=ep.reset_options())
+        agent.reset()
+        ret = 0.0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
+            ret += float(reward)
+            if terminated or truncated:
+                break
+        rec = {
+            "episode_id": ep.episode_id,
+            "scene": ep.scene,
+            "target": ep.target,
+            "success": bool(info["success"]),
+            "episode_length": int(info["episode_length"]),
+            "optimal_length": int(ep.optimal_length),
+            "distance_to_success": float(info["distance_to_success"]),
+            "return": ret,
+        }
+        records[i] = rec
+        if progress is not None:
+            progress(rec)
+    return [r for r in records if r is not None]
+
+
+def make_eval_env(
+    observations: Sequence[str], render_size: int, max_steps: int | None, scenes: Any = "all"
+) -> gym.Env:
+    """A single env for replaying fixed episodes (optimal lengths come from the list)."""
+    import mjnav  # noqa: F401 - registers the env
+
+    return gym.make(
+        "mjnav/ObjectNav-v0",
+        scenes=scenes,
+        observations=tuple(observations),
+        render_size=render_size,
+        max_episode_steps=max_steps,
+        compute_optimal_length=False,
+        disable_env_checker=True,
+    )
+
+
+class _RandomAgent:
+    """Uniform over the 6 actions, DONE included (the random row)."""
+
+    def __init__(self, seed: int) -> None:
+        import numpy as np
+
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def act(self, obs: Any = None, info: Any = None) -> int:
+        return int(self.rng.integers(6))
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="python -m agents.crest.evaluate",
+        description="Evaluate a CResT checkpoint (greedy) or a reference agent on a fixed "
+        "episode list; prints the paper's Table 1 layout overall and per scene kind.",
+    )
+    p.add_argument("--checkpoint", help="a last.pt / best.pt from agents.crest.train")
+    p.add_argument("--agent", choices=["checkpoint", "random", "oracle"], default=None,
+                   help="checkpoint (default when --checkpoint is given), random or oracle")
+    p.add_argument("--split", choices=["train", "val", "test"], default="val")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="first N episodes of the list, spread across kinds (default: all)")
+    p.add_argument("--scenes", default=None,
+                   help="training scenes for --split train without a checkpoint (split or names)")
+    p.add_argument("--max-steps", type=int, default=None,
+                   help="step limit per episode (default: the env's, 100 / 200 in living rooms)")
+    p.add_argument("--size", type=int, default=None, help="render size for random/oracle (default 64)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random agent")
+    p.add_argument("--json", dest="json_out", default=None, help="write the summary (and records) here")
+    p.add_argument("--name", default=None, help="row name in the table")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    agent_kind = args.agent or ("checkpoint" if args.checkpoint else None)
+    if agent_kind is None:
+        print("error: give --checkpoint PATH or --agent random|oracle", file=sys.stderr)
+        return 2
+    if agent_kind == "checkpoint" and not args.checkpoint:
+        print("error: --agent checkpoint needs --checkpoint PATH", file=sys.stderr)
+        return 2
+    if args.episodes is not None and args.episodes < 1:
+        print("error: --episodes must be >= 1", file=sys.stderr)
+        return 2
+
+    from mjnav.metrics import format_table, summarize_by_kind
+
+    from agents.crest import checkpoint as ckpt
+
+    doc = None
+    if agent_kind == "checkpoint":
+        try:
+            doc = ckpt.load(args.checkpoint)
+        except ckpt.CheckpointError as err:
+            print(f"error: {err}", file=sys.stderr)
+            return 2
+        train_scenes = args.scenes or doc["env"]["scenes"]
+        size = int(doc["env"]["render_size"])
+        observations = ("rgb", "target", "detections")
+    else:
+        train_scenes = args.scenes
+        size = args.size or 64
+        observations = ("target",)  # random and oracle need no image: nothing is rendered
+    try:
+        episodes = episode_list(args.split, args.episodes, train_scenes=train_scenes)
+    except ValueError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    env = make_eval_env(observations, size, args.max_steps)
+    if agent_kind == "checkpoint":
+        from agents.crest.agent import load_agent
+
+        agent: Any = load_agent(args.checkpoint, env)
+        name = args.name or f"{doc['variant']} ({Path(args.checkpoint).name})"
+    elif agent_kind == "random":
+        agent, name = _RandomAgent(args.seed), args.name or "random"
+    else:
+        import mjnav
+
+        agent, name = mjnav.ShortestPathAgent(env), args.name or "oracle"
+
+    bar = None
+    if not args.quiet:
+        try:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(episodes), unit="ep", desc=f"eval {args.split}", file=sys.stderr)
+        except ImportError:  # pragma: no cover
+            bar = None
+    succ = [0]
+
+    def progress(rec: dict[str, Any]) -> None:
+        succ[0] += rec["success"]
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(success=f"{succ[0]}/{bar.n}", refresh=False)
+
+    t0 = time.perf_counter()
+    try:
+        records = run_episodes(env, agent, episodes, progress=progress)
+    except KeyboardInterrupt:
+        print("\ninterrupted", file=sys.stderr)
+        return 130
+    finally:
+        if bar is not None:
+            bar.close()
+        env.close()
+    summary = summarize_by_kind(records)
+    rows = {name: summary}
+    rows.update({f"  {k}": v for k, v in summary["per_kind"].items()})
+    print(format_table(rows, title=f"split {args.split}, {len(records)} episodes"))
+    print(f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
+    if args.json_out:
+        out = {
+            **summary,
+            "split": args.split,
+            "agent": agent_kind,
+            "name": name,
+            "checkpoint": args.checkpoint,
+            "max_steps": args.max_steps,
+            "records": records,
+        }
+        path = Path(args.json_out)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(out, indent=1, default=_json_default) + "\n")
+        os.replace(tmp, path)
+    return 0
+
+
+def _json_default(v: Any) -> Any:
+    if isinstance(v, float) and math.isnan(v):
+        return None
+    return str(v)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Stand-in mjnav spaces and random observation batches, for tests and benchmarks (no env)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+NUM_CATEGORIES = 22
+NUM_ACTIONS = 6
+
+
+def observation_space(
+    image_size: int = 64, *, detections: bool = True, appearance_dim: int = 0
+) -> spaces.Dict:
+    """An observation space shaped like mjnav's (SPEC §5).
+
+    Args:
+        image_size: H = W of ``rgb``.
+        detections: Include the ground-truth ``detections`` (22, 6).
+        appearance_dim: If > 0, add ``detection_features`` (22, appearance_dim), a learned
+            detector's appearance features.
+
+    Returns:
+        A ``spaces.Dict`` with ``rgb``, ``target`` and optionally the detection entries.
+    """
+    d: dict[str, spaces.Space[Any]] = {
+        "rgb": spaces.Box(0, 255, (image_size, image_size, 3), np.uint8),
+        "target": spaces.Discrete(NUM_CATEGORIES),
+    }
+    if detections:
+        d["detections"] = spaces.Box(0.0, 1.0, (NUM_CATEGORIES, 6), np.float32)
+    if appearance_dim:
+        d["detection_features"] = spaces.Box(
+            -np.inf, np.inf, (NUM_CATEGORIES, appearance_dim), np.float32
+        )
+    return spaces.Dict(d)
+
+
+def action_space() -> spaces.Discrete:
+    """mjnav's ``Discrete(6)`` action space."""
+    return spaces.Discrete(NUM_ACTIONS)
+
+
+def random_obs(space: spaces.Dict, batch: tuple[int, ...], seed: int = 0) -> dict[str, np.ndarray]:
+    """A batch of plausible observations with leading dims ``batch`` (e.g. ``(B,)``, ``(T, B)``).
+
+    Detections get random boxes with score 1 for about a third of the categories (and zero
+    rows elsewhere), as the ground-truth detector gives.
+    """
+    rng = np.random.default_rng(seed)
+    out: dict[str, np.ndarray] = {}
+    for key, sub in space.spaces.items():
+        if key == "rgb":
+            out[key] = rng.integers(0, 256, (*batch, *sub.shape), dtype=np.uint8)
+        elif key == "target":
+            out[key] = rng.integers(0, sub.n, batch, dtype=np.int64)
+        elif key == "detections":
+            n, k = sub.shape
+            seen = rng.random((*batch, n)) < 0.33
+            xy = np.sort(rng.random((*batch, n, 2, 2)), axis=-2)  # (x1 < x2), (y1 < y2)
+            rows = np.zeros((*batch, n, k), np.float32)
+            rows[..., 0] = 1.0
+            rows[..., 1], rows[..., 3] = xy[..., 0, 0], xy[..., 1, 0]
+            rows[..., 2], rows[..., 4] = xy[..., 0, 1], xy[..., 1, 1]
+            rows[..., 5] = (rows[..., 3] - rows[..., 1]) * (rows[..., 4] - rows[..., 2])
+            out[key] = rows * seen[..., None]
+        else:
+            out[key] = rng.standard_normal((*batch, *sub.shape)).astype(np.float32)
+    return out

@@ -1,0 +1,157 @@
+"""The world's vocabulary: scene kinds, the 22 target categories, and the prefab catalogue.
+
+Pure Python (no MuJoCo import): the layout stage plans with these footprints, and a test holds
+every prefab in ``models/xml/`` to the size written here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: The 22 target categories of VTNet's detector, in the order of ``mjnav.CATEGORIES`` (SPEC §2).
+CATEGORIES: tuple[str, ...] = (
+    "AlarmClock",
+    "Book",
+    "Bowl",
+    "CellPhone",
+    "Chair",
+    "CoffeeMachine",
+    "DeskLamp",
+    "FloorLamp",
+    "Fridge",
+    "GarbageCan",
+    "Kettle",
+    "Laptop",
+    "LightSwitch",
+    "Microwave",
+    "Pan",
+    "Plate",
+    "Pot",
+    "RemoteControl",
+    "Sink",
+    "StoveBurner",
+    "Television",
+    "Toaster",
+)
+CATEGORY_INDEX: dict[str, int] = {c: i for i, c in enumerate(CATEGORIES)}
+
+#: Scene kinds, in the order used for scene names and reports.
+KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
+
+#: Target categories per scene kind (SPEC §2, the AI2-THOR ObjectNav split VTNet uses).
+TARGETS_BY_KIND: dict[str, tuple[str, ...]] = {
+    "kitchen": (
+        "Pot",
+        "Fridge",
+        "CoffeeMachine",
+        "Sink",
+        "Plate",
+        "GarbageCan",
+        "StoveBurner",
+        "LightSwitch",
+        "Bowl",
+        "Chair",
+        "Toaster",
+        "CellPhone",
+        "Kettle",
+        "Microwave",
+        "Pan",
+    ),
+    "living_room": (
+        "Television",
+        "RemoteControl",
+        "Chair",
+        "GarbageCan",
+        "Laptop",
+        "FloorLamp",
+        "LightSwitch",
+        "DeskLamp",
+        "CellPhone",
+        "Book",
+    ),
+    "bedroom": (
+        "CellPhone",
+        "Laptop",
+        "LightSwitch",
+        "AlarmClock",
+        "Chair",
+        "GarbageCan",
+        "Book",
+        "DeskLamp",
+    ),
+    "bathroom": ("Sink", "LightSwitch", "GarbageCan"),
+}
+
+#: Minimum number of distinct target categories a scene of each kind holds.
+MIN_TARGETS: dict[str, int] = {"kitchen": 5, "living_room": 5, "bedroom": 5, "bathroom": 3}
+
+
+@dataclass(frozen=True, kw_only=True)
+class Prefab:
+    """Nominal size of one prefab in ``models/xml/{name}.xml``.
+
+    Prefab frame: origin at the centre of the floor-contact face (bottom centre of the bounding
+    box), z up, the front (doors, screen, seat opening) facing +x. ``depth`` is the x extent,
+    ``width`` the y extent, ``height`` the z extent.
+    """
+
+    name: str
+    depth: float
+    width: float
+    height: float
+    #: Height of the top surface that small objects stand on, or None if nothing goes on top.
+    surface: float | None = None
+
+
+def _p(
+    name: str, depth: float, width: float, height: float, surface: float | None = None
+) -> Prefab:
+    return Prefab(name=name, depth=depth, width=width, height=height, surface=surface)
+
+
+#: Every prefab: the 22 categories (file named after the category) and the furniture.
+PREFABS: dict[str, Prefab] = {
+    p.name: p
+    for p in (
+        # Target categories.
+        _p("AlarmClock", 0.08, 0.14, 0.10),
+        _p("Book", 0.20, 0.15, 0.04),
+        _p("Bowl", 0.16, 0.16, 0.07),
+        _p("CellPhone", 0.15, 0.075, 0.012),
+        _p("Chair", 0.50, 0.45, 0.90),
+        _p("CoffeeMachine", 0.30, 0.22, 0.38),
+        _p("DeskLamp", 0.20, 0.20, 0.45),
+        _p("FloorLamp", 0.40, 0.40, 1.70),
+        _p("Fridge", 0.70, 0.80, 1.80),
+        _p("GarbageCan", 0.30, 0.30, 0.45),
+        _p("Kettle", 0.20, 0.15, 0.25),
+        _p("Laptop", 0.25, 0.34, 0.24),
+        _p("LightSwitch", 0.02, 0.08, 0.12),
+        _p("Microwave", 0.38, 0.50, 0.30),
+        _p("Pan", 0.25, 0.45, 0.06),
+        _p("Plate", 0.24, 0.24, 0.02),
+        _p("Pot", 0.25, 0.30, 0.18),
+        _p("RemoteControl", 0.17, 0.05, 0.02),
+        _p("Sink", 0.45, 0.60, 0.35),
+        _p("StoveBurner", 0.20, 0.20, 0.02),
+        _p("Television", 0.20, 1.10, 0.70),
+        _p("Toaster", 0.18, 0.28, 0.20),
+        # Furniture.
+        _p("counter", 0.60, 0.60, 0.90, surface=0.90),
+        _p("stove", 0.60, 0.75, 0.90, surface=0.90),
+        _p("dining_table", 0.90, 1.40, 0.75, surface=0.75),
+        _p("sofa", 0.90, 2.00, 0.85),
+        _p("coffee_table", 0.60, 1.10, 0.45, surface=0.45),
+        _p("tv_stand", 0.45, 1.40, 0.50, surface=0.50),
+        _p("bed", 2.05, 1.50, 1.00, surface=0.60),
+        _p("nightstand", 0.45, 0.45, 0.55, surface=0.55),
+        _p("desk", 0.60, 1.20, 0.75, surface=0.75),
+        _p("shelf", 0.35, 0.90, 1.80, surface=1.80),
+        _p("dresser", 0.50, 1.20, 0.85, surface=0.85),
+        _p("side_table", 0.45, 0.45, 0.60, surface=0.60),
+        _p("toilet", 0.70, 0.40, 0.80),
+        _p("bathtub", 0.75, 1.60, 0.55),
+        _p("vanity", 0.55, 0.90, 0.85, surface=0.85),
+        _p("door", 0.04, 0.90, 2.05),
+    )
+}

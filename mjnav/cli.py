@@ -1,0 +1,114 @@
+"""The ``mjnav`` command line: scenes, and hand-offs to recording, training and evaluation."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from pathlib import Path
+
+#: Subcommands that live in optional parts, with the extra that provides them.
+_HANDOFFS = {
+    "record": ("viz.record", "viz", "record episodes to a Rerun .rrd file"),
+    "train": ("agents.crest.train", "agent", "train CResT (or a baseline) with RL"),
+    "eval": ("agents.crest.evaluate", "agent", "evaluate a checkpoint or a reference agent"),
+}
+
+
+def _scenes(args: argparse.Namespace) -> int:
+    from mjnav import scenes
+    from mjnav.layout import plan, targets_present
+
+    if args.action == "list":
+        for name in scenes.names(args.split, args.kind):
+            layout = plan(name)
+            w, d = layout.size
+            targets = targets_present(layout)
+            print(
+                f"{name:<16} {scenes.split_of(name):<5} {w:4.2f}x{d:4.2f} m  "
+                f"{len(targets):2d} targets: {' '.join(targets)}"
+            )
+        return 0
+    if args.action == "show":
+        from mjnav.gallery import contact_sheet
+
+        print(contact_sheet(args.name, Path(args.out), size=args.size))
+        return 0
+    if args.action == "export":
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        path = out / f"{args.name}.xml"
+        path.write_text(scenes.build(args.name).to_xml())
+        print(path)
+        return 0
+    raise AssertionError(args.action)
+
+
+def _demo(args: argparse.Namespace) -> int:
+    """The main job for newcomers: pictures of a few scenes and reference agents' scores."""
+    from mjnav.demo import run_demo
+
+    return run_demo(Path(args.out), episodes=args.episodes)
+
+
+def _handoff(command: str, argv: list[str]) -> int:
+    module, extra, _ = _HANDOFFS[command]
+    try:
+        mod = importlib.import_module(module)
+    except ImportError as err:
+        missing = getattr(err, "name", None) or str(err)
+        print(
+            f"mjnav {command} needs the '{extra}' extra ({missing} could not be imported): "
+            f"pip install 'mjnav[{extra}]'",
+            file=sys.stderr,
+        )
+        return 2
+    return int(mod.main(argv) or 0)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="mjnav", description="ObjectNav on MuJoCo.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    sc = sub.add_parser("scenes", help="list, show or export the 120 scenes")
+    scs = sc.add_subparsers(dest="action", required=True)
+    ls = scs.add_parser("list", help="list scene names")
+    ls.add_argument("--split", choices=["train", "val", "test"])
+    ls.add_argument("--kind", choices=["kitchen", "living_room", "bedroom", "bathroom"])
+    show = scs.add_parser("show", help="write a contact sheet (top-down view + egocentric views)")
+    show.add_argument("name")
+    show.add_argument("--out", required=True, help="PNG file to write")
+    show.add_argument("--size", type=int, default=256, help="egocentric view size in pixels")
+    ex = scs.add_parser("export", help="write the scene's MJCF (opens in MuJoCo's viewer)")
+    ex.add_argument("name")
+    ex.add_argument("--out", required=True, help="folder to write NAME.xml into")
+    demo = sub.add_parser("demo", help="the newcomer's main job (see README)")
+    demo.add_argument("--out", default="runs/demo")
+    demo.add_argument(
+        "--episodes", type=int, default=20, help="evaluation episodes per reference agent"
+    )
+    for name, (_, extra, help_) in _HANDOFFS.items():
+        sub.add_parser(
+            name, help=f"{help_} (needs mjnav[{extra}]; see `mjnav {name} --help`)", add_help=False
+        )
+    return ap
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``mjnav`` and ``python -m mjnav``."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in _HANDOFFS:
+        return _handoff(argv[0], argv[1:])
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "scenes":
+            return _scenes(args)
+        if args.command == "demo":
+            return _demo(args)
+    except ValueError as err:
+        print(f"mjnav: error: {err}", file=sys.stderr)
+        return 2
+    raise AssertionError(args.command)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,119 @@
+"""Actions and the environment's frozen configuration."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+from mjnav.layout import SPLIT_RANGES, parse_name
+
+
+class Action(enum.IntEnum):
+    """The six ObjectNav actions (SPEC §3), as ``Discrete(6)`` indices."""
+
+    MOVE_AHEAD = 0
+    """Translate 0.25 m along the heading; blocked moves leave the pose unchanged."""
+    ROTATE_LEFT = 1
+    """Yaw +45 degrees (counter-clockwise)."""
+    ROTATE_RIGHT = 2
+    """Yaw -45 degrees."""
+    LOOK_UP = 3
+    """Horizon -30 degrees (limited to [-30, 60])."""
+    LOOK_DOWN = 4
+    """Horizon +30 degrees."""
+    DONE = 5
+    """End the episode; it succeeds iff a target instance is visible (the 1.5 m rule)."""
+
+
+#: Observation keys an env can provide (choose with ``observations=``).
+OBSERVATION_KEYS: tuple[str, ...] = ("rgb", "target", "depth", "segmentation", "detections")
+
+#: Default step limits per scene kind (SPEC §3).
+DEFAULT_MAX_STEPS: dict[str, int] = {
+    "kitchen": 100,
+    "living_room": 200,
+    "bedroom": 100,
+    "bathroom": 100,
+}
+
+
+def resolve_scenes(scenes: str | tuple[str, ...] | list[str]) -> tuple[str, ...]:
+    """Turn a split name, one scene name or a list of names into a tuple of scene names.
+
+    Raises:
+        ValueError: for an unknown split or scene name, or an empty list.
+    """
+    from mjnav.scenes import names  # local: keeps mjnav.config free of dm_control
+
+    if isinstance(scenes, str):
+        if scenes in SPLIT_RANGES:
+            return tuple(names(scenes))
+        if scenes == "all":
+            return tuple(names())
+        try:
+            parse_name(scenes)
+        except ValueError as err:
+            raise ValueError(
+                f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
+                "a scene name such as 'kitchen_01', or a list of scene names"
+            ) from err
+        return (scenes,)
+    out = tuple(scenes)
+    if not out:
+        raise ValueError("scenes must not be empty")
+    for name in out:
+        parse_name(name)
+    return out
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObjectNavConfig:
+    """Settings of an ``ObjectNav-v0`` env; every field is a keyword of ``gymnasium.make``."""
+
+    scenes: tuple[str, ...] | str = "train"
+    """A split ("train", "val", "test", "all"), one scene name, or a list of scene names."""
+    observations: tuple[str, ...] = ("rgb", "target")
+    """Which observation keys to provide, from ``OBSERVATION_KEYS``."""
+    render_size: int = 224
+    """Side of the square egocentric image in pixels."""
+    max_episode_steps: int | None = None
+    """Step limit; None means 200 in living rooms and 100 elsewhere (SPEC §3)."""
+    step_penalty: float = -0.001
+    """Reward of every step that is not a successful DONE."""
+    success_reward: float = 5.0
+    """Reward of a successful DONE (instead of the step penalty)."""
+    compute_optimal_length: bool = True
+    """Solve the shortest path at reset for ``info["optimal_length"]`` (needed for SPL); when
+    False the key holds -1 and resets are cheaper."""
+    scene_cache_size: int = 4
+    """How many compiled scenes (each with its own GL context) an env keeps alive."""
+    _names: tuple[str, ...] = field(default=(), repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        obs = tuple(self.observations)
+        bad = [k for k in obs if k not in OBSERVATION_KEYS]
+        if bad or not obs:
+            raise ValueError(f"unknown observations {bad or obs!r}; valid keys: {OBSERVATION_KEYS}")
+        if len(set(obs)) != len(obs):
+            raise ValueError(f"observations has duplicates: {obs!r}")
+        object.__setattr__(self, "observations", obs)
+        if not isinstance(self.render_size, int) or not 16 <= self.render_size <= 2048:
+            raise ValueError(f"render_size must be an int in [16, 2048], got {self.render_size!r}")
+        if self.max_episode_steps is not None and (
+            not isinstance(self.max_episode_steps, int) or self.max_episode_steps < 1
+        ):
+            raise ValueError(
+                f"max_episode_steps must be a positive int or None, got {self.max_episode_steps!r}"
+            )
+        if not isinstance(self.scene_cache_size, int) or self.scene_cache_size < 1:
+            raise ValueError(
+                f"scene_cache_size must be a positive int, got {self.scene_cache_size!r}"
+            )
+        scenes = self.scenes if isinstance(self.scenes, str) else tuple(self.scenes)
+        object.__setattr__(self, "scenes", scenes)
+        object.__setattr__(self, "_names", resolve_scenes(scenes))
+
+    @property
+    def scene_names(self) -> tuple[str, ...]:
+        """The scenes this env samples from, resolved to names."""
+        return self._names

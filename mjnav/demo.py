@@ -1,0 +1,156 @@
+"""``mjnav demo``: the newcomer's main job, growing with the optional parts that are installed.
+
+Always: contact sheets of one scene per kind, and the oracle and random agents on the first val
+episodes (the reference rows of the paper's Table 1). With the ``viz`` extra: those episodes
+recorded to ``episodes.rrd``. With the ``agent`` extra: a short training run of the quick preset,
+its evaluation, and its episodes recorded too.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from mjnav.catalog import KINDS
+from mjnav.config import Action
+from mjnav.episodes import Episode, load
+from mjnav.metrics import format_table, summarize_by_kind
+
+DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
+
+
+class RandomAgent:
+    """Uniformly random actions from a seeded generator (the paper's Random row)."""
+
+    def __init__(self, seed: int = 0):
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        """Nothing to forget."""
+
+    def act(self, obs: Any = None, info: Any = None) -> Action:
+        return Action(int(self.rng.integers(len(Action))))
+
+
+def spread(episodes: list[Episode], n: int) -> list[Episode]:
+    """The first `n` episodes taken round-robin over scene kinds (a fair small sample)."""
+    by_kind = {k: [e for e in episodes if e.scene.startswith(k)] for k in KINDS}
+    out: list[Episode] = []
+    i = 0
+    while len(out) < n and any(i < len(v) for v in by_kind.values()):
+        out += [v[i] for v in by_kind.values() if i < len(v)][: n - len(out)]
+        i += 1
+    return out
+
+
+def run_episodes(env: gym.Env, agent: Any, episodes: list[Episode]) -> list[dict[str, Any]]:
+    """Play `episodes` with `agent` and return their final infos."""
+    records = []
+    for ep in episodes:
+        obs, info = env.reset(options=ep.reset_options())
+        agent.reset()
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(agent.act(obs, info))
+            done = term or trunc
+        records.append(dict(info))
+    return records
+
+
+def run_demo(out: Path, *, episodes: int = 20) -> int:
+    """Write pictures, the reference table and (if installed) recordings and a trained agent."""
+    from mjnav.gallery import contact_sheet
+    from mjnav.oracle import ShortestPathAgent
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    report: list[str] = ["# mjnav demo", ""]
+    print("[1/4] contact sheets of one scene per kind")
+    for name in DEMO_SCENES:
+        path = contact_sheet(name, out / "scenes" / f"{name}.png")
+        report.append(f"- scene {name}: {path}")
+        print(f"      {path}")
+
+    print(f"[2/4] oracle and random agents on {episodes} val episodes")
+    eps = spread(load("val"), episodes)
+    env = gym.make(
+        "mjnav/ObjectNav-v0", scenes="val", observations=("rgb", "target"), render_size=96
+    )
+    rows = {}
+    for name, agent in (
+        ("Random", RandomAgent(0)),
+        ("Oracle (shortest path)", ShortestPathAgent(env)),
+    ):
+        rows[name] = summarize_by_kind(run_episodes(env, agent, eps))
+    env.close()
+    table = format_table(rows, title=f"val, {len(eps)} episodes")
+    print(table)
+    report += ["", "```", table, "```"]
+
+    if (
+        importlib.util.find_spec("rerun") is not None
+        and importlib.util.find_spec("viz") is not None
+    ):
+        print("[3/4] recording 2 oracle and 2 random episodes to Rerun")
+        from viz.record import main as record
+
+        rrd = out / "episodes.rrd"
+        record(
+            [
+                "--scenes",
+                "val",
+                "--agent",
+                "oracle",
+                "--episodes",
+                "2",
+                "--out",
+                str(out / "oracle.rrd"),
+                "--size",
+                "128",
+                "--quiet",
+            ]
+        )
+        record(
+            [
+                "--scenes",
+                "val",
+                "--agent",
+                "random",
+                "--episodes",
+                "2",
+                "--out",
+                str(rrd),
+                "--size",
+                "128",
+                "--quiet",
+                "--seed",
+                "1",
+            ]
+        )
+        report += ["", f"Recordings: `rerun {out / 'oracle.rrd'}` and `rerun {rrd}`"]
+        print(f"      open with: rerun {out / 'oracle.rrd'}   (and rerun {rrd})")
+    else:
+        print("[3/4] skipped Rerun recordings (pip install 'mjnav[viz]')")
+
+    if (
+        importlib.util.find_spec("torch") is not None
+        and importlib.util.find_spec("agents.crest.train") is not None
+    ):
+        print("[4/4] training the quick preset briefly")
+        from agents.crest.train import quick_demo
+
+        report += ["", quick_demo(out / "crest_quick")]
+    else:
+        print("[4/4] skipped training (pip install 'mjnav[agent]')")
+
+    report += ["", f"Took {time.perf_counter() - t0:.0f} s."]
+    (out / "summary.md").write_text("\n".join(report) + "\n")
+    (out / "reference.json").write_text(json.dumps(rows, indent=1))
+    print(f"summary: {out / 'summary.md'}")
+    return 0

@@ -1,0 +1,358 @@
+"""The ObjectNav Gymnasium env: composes scene, simulator and navmesh, and runs the episode."""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from mjnav.catalog import CATEGORIES, CATEGORY_INDEX
+from mjnav.config import DEFAULT_MAX_STEPS, Action, ObjectNavConfig
+from mjnav.layout import parse_name
+from mjnav.navigation import PITCH_MAX, PITCH_MIN, PITCH_STEP, YAW_STEP, LatticePose, NavMesh
+
+
+class _World:
+    """One compiled scene with its navmesh (built lazily, cached per env)."""
+
+    def __init__(self, name: str, size: int):
+        from mjnav.scenes import build
+        from mjnav.sim import Simulator
+
+        self.scene = build(name)
+        self.sim = Simulator(self.scene, size=size)
+        self.nav = NavMesh(self.sim)
+
+    def close(self) -> None:
+        self.sim.close()
+
+
+class ObjectNavEnv(gym.Env):
+    """Find an instance of a target category in a furnished MuJoCo room and call DONE near it.
+
+    ## Description
+    Object-goal navigation with AI2-THOR's rules (the protocol of VTNet and CResT): the agent is a
+    0.2 m disc with a camera at 1.5 m, dropped at a random reachable spot of one of 120 procedural
+    rooms (kitchens, living rooms, bedrooms, bathrooms), and told a target category. It succeeds
+    by calling DONE while an instance of that category is visible within 1.5 m.
+
+    ## Action Space
+    ``Discrete(6)``, see ``mjnav.Action``: 0 MOVE_AHEAD (0.25 m along the heading, diagonals too),
+    1 ROTATE_LEFT (+45 deg), 2 ROTATE_RIGHT (-45 deg), 3 LOOK_UP (-30 deg), 4 LOOK_DOWN (+30 deg),
+    5 DONE. A blocked move or a look past [-30, 60] leaves the pose unchanged and sets
+    ``info["last_action_success"] = False``.
+
+    ## Observation Space
+    ``Dict`` with the keys chosen by ``observations`` (default ``("rgb", "target")``): ``rgb``
+    (H, W, 3) uint8; ``target`` Discrete(22) index into ``mjnav.CATEGORIES``; ``depth`` (H, W)
+    float32 metres; ``segmentation`` (H, W) int16 category id, -1 elsewhere; ``detections``
+    (22, 6) float32 ground-truth detector rows: score, x1, y1, x2, y2 (normalised), area fraction.
+
+    ## Rewards
+    -0.001 every step; +5 instead for a successful DONE.
+
+    ## Episode End
+    Terminated by DONE (successful or not). Truncated after 200 steps in living rooms and 100
+    elsewhere (``max_episode_steps`` overrides).
+
+    ## Arguments
+    ``gymnasium.make("mjnav/ObjectNav-v0", scenes="train", observations=("rgb", "target"),
+    render_size=224, max_episode_steps=None, render_mode=None, ...)``; see ``ObjectNavConfig``.
+    ``reset(options={"scene": name, "target": category, "start_pose": (x, y, yaw_deg, pitch_deg)})``
+    pins any part of the episode.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 5}
+
+    def __init__(self, render_mode: str | None = None, **kwargs: Any):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self.config = kwargs.pop("config", None) or ObjectNavConfig(**kwargs)
+        if kwargs and self.config is not None and not isinstance(self.config, ObjectNavConfig):
+            raise TypeError("config must be an ObjectNavConfig")
+        size = self.config.render_size
+        obs: dict[str, spaces.Space] = {}
+        for key in self.config.observations:
+            if key == "rgb":
+                obs[key] = spaces.Box(0, 255, (size, size, 3), np.uint8)
+            elif key == "target":
+                obs[key] = spaces.Discrete(len(CATEGORIES))
+            elif key == "depth":
+                obs[key] = spaces.Box(0.0, np.inf, (size, size), np.float32)
+            elif key == "segmentation":
+                obs[key] = spaces.Box(-1, len(CATEGORIES) - 1, (size, size), np.int16)
+            elif key == "detections":
+                obs[key] = spaces.Box(0.0, 1.0, (len(CATEGORIES), 6), np.float32)
+        self.observation_space = spaces.Dict(obs)
+        self.action_space = spaces.Discrete(len(Action))
+        self._worlds: OrderedDict[str, _World] = OrderedDict()
+        self._world: _World | None = None
+        self._lp: LatticePose | None = None
+        self._target = 0
+        self._steps = 0
+        self._optimal = -1
+        self._done = True
+        self._last_success = True
+        self._success = False
+
+    # ------------------------------------------------------------------------- world cache
+
+    def _get_world(self, name: str) -> _World:
+        world = self._worlds.get(name)
+        if world is None:
+            world = _World(name, self.config.render_size)
+            self._worlds[name] = world
+            while len(self._worlds) > self.config.scene_cache_size:
+                _, old = self._worlds.popitem(last=False)
+                if old is not self._world:
+                    old.close()
+        self._worlds.move_to_end(name)
+        return world
+
+    # ------------------------------------------------------------------------- gymnasium API
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"scene", "target", "start_pose"}
+        if unknown:
+            raise ValueError(
+                f"unknown reset options {sorted(unknown)}; valid: ['scene', 'start_pose', 'target']"
+            )
+        rng = self.np_random
+        names = self.config.scene_names
+        scene = options.get("scene")
+        if scene is None:
+            scene = names[int(rng.integers(len(names)))]
+        else:
+            parse_name(scene)  # raises ValueError naming the valid form
+        self._world = world = self._get_world(scene)
+        present = world.scene.targets
+        target = options.get("target")
+        if target is None:
+            target = present[int(rng.integers(len(present)))]
+        elif target not in present:
+            raise ValueError(
+                f"target {target!r} is not in scene {scene}; categories present: {present}"
+            )
+        self._target = CATEGORY_INDEX[target]
+        start = options.get("start_pose")
+        if start is None:
+            self._lp = self._sample_start(world)
+        else:
+            self._lp = self._check_start(world, start)
+        self._steps = 0
+        self._done = False
+        self._last_success = True
+        self._success = False
+        self._optimal = -1
+        if self.config.compute_optimal_length:
+            path = world.nav.shortest_path(self._lp, self._target)
+            self._optimal = -1 if path is None else len(path) + 1
+        return self._observe(), self._info()
+
+    def _sample_start(self, world: _World) -> LatticePose:
+        pts = world.nav.reachable_points()
+        rng = self.np_random
+        for _ in range(1000):
+            x, y = pts[int(rng.integers(len(pts)))]
+            lp = LatticePose(float(x), float(y), yaw=int(rng.integers(8)), pitch=0)
+            if not world.nav.visible(lp, self._target):
+                return lp
+        raise RuntimeError(
+            f"no start pose in {world.scene.name} that does not already see the target"
+        )
+
+    def _check_start(self, world: _World, start: Any) -> LatticePose:
+        try:
+            x, y, yaw, pitch = (float(v) for v in start)
+        except (TypeError, ValueError) as err:
+            raise ValueError(
+                f"start_pose must be (x, y, yaw_deg, pitch_deg), got {start!r}"
+            ) from err
+        if not math.isclose(yaw / YAW_STEP, round(yaw / YAW_STEP), abs_tol=1e-6):
+            raise ValueError(f"start_pose yaw must be a multiple of {YAW_STEP} degrees, got {yaw}")
+        if not math.isclose(pitch / PITCH_STEP, round(pitch / PITCH_STEP), abs_tol=1e-6) or not (
+            PITCH_MIN <= pitch <= PITCH_MAX
+        ):
+            raise ValueError(f"start_pose pitch must be one of -30, 0, 30, 60 degrees, got {pitch}")
+        if not world.sim.is_free(x, y):
+            raise ValueError(
+                f"start_pose ({x}, {y}) in {world.scene.name} is blocked or outside the room: "
+                "the agent's 0.2 m disc must fit there without touching furniture or walls"
+            )
+        return LatticePose(x, y, yaw=round(yaw / YAW_STEP) % 8, pitch=round(pitch / PITCH_STEP))
+
+    def step(self, action):
+        if self._done or self._world is None:
+            raise RuntimeError(
+                "step() called before reset() or after the episode ended; call reset()"
+            )
+        try:
+            a = Action(int(action))
+            if a != action and not isinstance(action, (int, np.integer)):
+                raise ValueError
+        except (ValueError, TypeError):
+            valid = ", ".join(f"{x.value}={x.name}" for x in Action)
+            raise ValueError(f"invalid action {action!r}; valid actions: {valid}") from None
+        world, lp = self._world, self._lp
+        assert lp is not None
+        self._steps += 1
+        reward = self.config.step_penalty
+        terminated = False
+        ok = True
+        if a == Action.MOVE_AHEAD:
+            nxt = lp.moved()
+            ok = world.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
+            if ok:
+                self._lp = nxt
+        elif a in (Action.ROTATE_LEFT, Action.ROTATE_RIGHT):
+            self._lp = lp.turned(1 if a == Action.ROTATE_LEFT else -1)
+        elif a in (Action.LOOK_UP, Action.LOOK_DOWN):
+            nxt = lp.looked(-1 if a == Action.LOOK_UP else 1)
+            ok = PITCH_MIN <= nxt.pitch * PITCH_STEP <= PITCH_MAX
+            if ok:
+                self._lp = nxt
+        else:
+            terminated = True
+            self._success = world.nav.visible(lp, self._target)
+            if self._success:
+                reward = self.config.success_reward
+        self._last_success = ok
+        limit = self.config.max_episode_steps or DEFAULT_MAX_STEPS[world.scene.kind]
+        truncated = not terminated and self._steps >= limit
+        self._done = terminated or truncated
+        return self._observe(), float(reward), terminated, truncated, self._info()
+
+    def render(self) -> np.ndarray | None:
+        """Top-down view of the room with the agent (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        if self._world is None or self._lp is None:
+            raise RuntimeError("render() needs a reset() first")
+        return self._world.sim.render_map(self._lp.pose())
+
+    def close(self) -> None:
+        for world in self._worlds.values():
+            world.close()
+        self._worlds.clear()
+        self._world = None
+
+    # ------------------------------------------------------------------------- observation & info
+
+    def _observe(self) -> dict[str, np.ndarray | int]:
+        world, lp = self._world, self._lp
+        assert world is not None and lp is not None
+        keys = self.config.observations
+        world.sim.set_pose(lp.pose())
+        need_inst = "segmentation" in keys or "detections" in keys
+        frames = world.sim.render(rgb="rgb" in keys, depth="depth" in keys, segmentation=need_inst)
+        obs: dict[str, Any] = {}
+        for key in keys:
+            if key == "rgb":
+                obs[key] = frames["rgb"]
+            elif key == "target":
+                obs[key] = self._target
+            elif key == "depth":
+                obs[key] = frames["depth"]
+            elif key == "segmentation":
+                inst = frames["instance"]
+                lut = np.append(world.sim.instance_category_arr, np.int16(-1))
+                obs[key] = lut[inst].astype(np.int16)
+            elif key == "detections":
+                obs[key] = detections(frames["instance"], world.sim.instance_category_arr)
+        return obs
+
+    def _info(self) -> dict[str, Any]:
+        world, lp = self._world, self._lp
+        assert world is not None and lp is not None
+        pose = lp.pose()
+        return {
+            "scene": world.scene.name,
+            "target_name": CATEGORIES[self._target],
+            "pose": (pose.x, pose.y, pose.yaw_deg, pose.pitch_deg),
+            "last_action_success": self._last_success,
+            "success": self._success,
+            "episode_length": self._steps,
+            "optimal_length": self._optimal,
+            "distance_to_success": world.nav.distance_to_success(lp, self._target),
+        }
+
+    # ------------------------------------------------------------------------- pickling
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle the settings and the episode, not the compiled scenes (rebuilt on load)."""
+        state = {k: v for k, v in self.__dict__.items() if k not in ("_worlds", "_world")}
+        state["_world_name"] = self._world.scene.name if self._world is not None else None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        name = state.pop("_world_name")
+        self.__dict__.update(state)
+        self._worlds = OrderedDict()
+        self._world = self._get_world(name) if name is not None else None
+
+    @property
+    def world(self) -> _World | None:
+        """The current scene, simulator and navmesh (None before the first reset)."""
+        return self._world
+
+    @property
+    def lattice_pose(self) -> LatticePose | None:
+        """The exact current pose (used by the oracle agent)."""
+        return self._lp
+
+    @property
+    def navmesh(self) -> NavMesh | None:
+        """The current scene's navmesh (used by the oracle agent)."""
+        return self._world.nav if self._world is not None else None
+
+    @property
+    def target_index(self) -> int:
+        """Index into ``CATEGORIES`` of the current target."""
+        return self._target
+
+
+def detections(instance: np.ndarray, instance_category: np.ndarray) -> np.ndarray:
+    """Ground-truth detector: per category the largest instance in the frame (SPEC §5).
+
+    Args:
+        instance: (H, W) target-instance id per pixel, -1 elsewhere.
+        instance_category: category index of each instance id.
+
+    Returns:
+        (22, 6) float32 rows [score, x1, y1, x2, y2, area fraction], zeros for absent categories.
+    """
+    h, w = instance.shape
+    out = np.zeros((len(CATEGORIES), 6), dtype=np.float32)
+    counts = np.bincount(instance.ravel() + 1, minlength=len(instance_category) + 1)[1:]
+    present = np.flatnonzero(counts)
+    if not len(present):
+        return out
+    best: dict[int, int] = {}
+    for inst in present:
+        cat = int(instance_category[inst])
+        if cat not in best or counts[inst] > counts[best[cat]]:
+            best[cat] = int(inst)
+    for cat, inst in best.items():
+        mask = instance == inst
+        rows = np.flatnonzero(mask.any(axis=1))
+        cols = np.flatnonzero(mask.any(axis=0))
+        out[cat] = (
+            1.0,
+            cols[0] / w,
+            rows[0] / h,
+            (cols[-1] + 1) / w,
+            (rows[-1] + 1) / h,
+            counts[inst] / (h * w),
+        )
+    return out

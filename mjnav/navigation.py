@@ -1,0 +1,385 @@
+"""Navigation on top of the simulator: the reachable lattice, geodesic fields, shortest paths.
+
+Poses reachable by the actions are exact: a position is the start plus integer multiples of
+0.25 m along x and y and of 0.25/sqrt(2) m along each axis (diagonal steps), kept as four integers
+so that states compare exactly and never drift. Shortest paths are A* over (position, yaw) on the
+env's own action graph; pitch changes commute with every other action, so they are added at the
+goal, where the cheapest horizon that sees the target is chosen.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mjnav.layout import AGENT_RADIUS, GRID
+from mjnav.sim import VISIBILITY_DISTANCE, Pose, Simulator
+
+STEP = 0.25
+YAW_STEP = 45
+PITCH_STEP = 30
+PITCH_MIN, PITCH_MAX = -30, 60
+_S = math.sqrt(0.5)
+#: Lattice increments (a, b, c, d) of one MOVE_AHEAD at heading index k (k * 45 degrees), where
+#: x = x0 + STEP * (a + b / sqrt(2)), y = y0 + STEP * (c + d / sqrt(2)).
+MOVES: tuple[tuple[int, int, int, int], ...] = (
+    (1, 0, 0, 0),
+    (0, 1, 0, 1),
+    (0, 0, 1, 0),
+    (0, -1, 0, 1),
+    (-1, 0, 0, 0),
+    (0, -1, 0, -1),
+    (0, 0, -1, 0),
+    (0, 1, 0, -1),
+)
+#: Action ids as in mjnav.Action (kept here to avoid an import cycle).
+MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, LOOK_UP, LOOK_DOWN, DONE = range(6)
+
+
+@dataclass(frozen=True)
+class LatticePose:
+    """An exact pose: origin, integer lattice offsets, heading (x45 deg) and horizon (x30 deg)."""
+
+    x0: float
+    y0: float
+    a: int = 0
+    b: int = 0
+    c: int = 0
+    d: int = 0
+    yaw: int = 0
+    pitch: int = 0
+
+    @property
+    def x(self) -> float:
+        return self.x0 + STEP * (self.a + self.b * _S)
+
+    @property
+    def y(self) -> float:
+        return self.y0 + STEP * (self.c + self.d * _S)
+
+    def pose(self) -> Pose:
+        return Pose(self.x, self.y, float(self.yaw * YAW_STEP), float(self.pitch * PITCH_STEP))
+
+    def moved(self) -> LatticePose:
+        da, db, dc, dd = MOVES[self.yaw]
+        return LatticePose(
+            self.x0,
+            self.y0,
+            self.a + da,
+            self.b + db,
+            self.c + dc,
+            self.d + dd,
+            self.yaw,
+            self.pitch,
+        )
+
+    def turned(self, delta: int) -> LatticePose:
+        return LatticePose(
+            self.x0, self.y0, self.a, self.b, self.c, self.d, (self.yaw + delta) % 8, self.pitch
+        )
+
+    def looked(self, delta: int) -> LatticePose:
+        return LatticePose(
+            self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, self.pitch + delta
+        )
+
+
+class NavMesh:
+    """Everything about moving around one scene that does not depend on the episode.
+
+    Args:
+        sim: The scene's simulator.
+        resolution: Cell size of the geodesic grid in metres.
+    """
+
+    def __init__(self, sim: Simulator, *, resolution: float = 0.1):
+        self.sim = sim
+        self.res = resolution
+        self._reachable: np.ndarray | None = None
+        self._fields: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._visible_cache: dict[tuple, bool] = {}
+        self._points: dict[int, np.ndarray] = {}
+        w, d = sim.scene.layout.size
+        self.nx, self.ny = math.ceil(w / resolution), math.ceil(d / resolution)
+        xs = (np.arange(self.nx) + 0.5) * resolution
+        ys = (np.arange(self.ny) + 0.5) * resolution
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        self.cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        clearance = _clearance(self.cells, sim.obstacles)
+        inside = np.array([sim.scene.layout.inside(x, y) for x, y in self.cells])
+        # Strict: the disc fits at the cell centre. Relaxed: the disc fits somewhere in the cell,
+        # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
+        self.free_strict = (inside & (clearance >= AGENT_RADIUS)).reshape(self.nx, self.ny)
+        self.free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * _S)).reshape(
+            self.nx, self.ny
+        )
+
+    # ------------------------------------------------------------------------- the start lattice
+
+    def reachable_points(self) -> np.ndarray:
+        """Free 0.25 m lattice points in the largest region connected by MOVE_AHEAD, as (N, 2)."""
+        if self._reachable is None:
+            self._reachable = self._largest_component()
+        return self._reachable
+
+    def _largest_component(self) -> np.ndarray:
+        sim = self.sim
+        pts = sim.grid_points()
+        free = _clearance(pts, sim.obstacles) >= AGENT_RADIUS
+        free &= np.array([sim.scene.layout.inside(x, y) for x, y in pts])
+        keys = {(round(x / GRID), round(y / GRID)): i for i, (x, y) in enumerate(pts) if free[i]}
+        seen: set[tuple[int, int]] = set()
+        best: list[tuple[int, int]] = []
+        for start in keys:
+            if start in seen:
+                continue
+            comp, stack = [], [start]
+            seen.add(start)
+            while stack:
+                i, j = stack.pop()
+                comp.append((i, j))
+                for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+                    n = (i + di, j + dj)
+                    if (
+                        n in keys
+                        and n not in seen
+                        and sim.path_free(i * GRID, j * GRID, n[0] * GRID, n[1] * GRID)
+                    ):
+                        seen.add(n)
+                        stack.append(n)
+            if len(comp) > len(best):
+                best = comp
+        return np.array(sorted(best), dtype=float).reshape(-1, 2) * GRID
+
+    # ------------------------------------------------------------------------- visibility
+
+    def visible(self, lp: LatticePose, category: int) -> bool:
+        """Whether an instance of `category` is visible from `lp` (memoised per exact pose)."""
+        key = (lp.x0, lp.y0, lp.a, lp.b, lp.c, lp.d, lp.yaw, lp.pitch, category)
+        hit = self._visible_cache.get(key)
+        if hit is None:
+            hit = bool(self.sim.visible_instances(lp.pose(), category=category))
+            if len(self._visible_cache) > 200_000:
+                self._visible_cache.clear()
+            self._visible_cache[key] = hit
+        return hit
+
+    def target_points(self, category: int) -> np.ndarray:
+        """Probe points of every instance of `category`, as (N, 3)."""
+        got = self._points.get(category)
+        if got is None:
+            sim = self.sim
+            pts = [
+                p for i, p in enumerate(sim.instance_points) if sim.instance_category[i] == category
+            ]
+            got = np.concatenate(pts) if pts else np.zeros((0, 3))
+            self._points[category] = got
+        return got
+
+    def near_target(self, x: float, y: float, category: int) -> bool:
+        pts = self.target_points(category)
+        return bool(len(pts)) and bool(
+            (np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= VISIBILITY_DISTANCE).any()
+        )
+
+    def view_spot(self, instance: int) -> LatticePose | None:
+        """A reachable lattice pose from which `instance` is visible, or None if there is none.
+
+        Tries reachable points nearest the instance first, the heading that faces it first.
+        """
+        sim = self.sim
+        pts = sim.instance_points[instance]
+        cat = sim.instance_category[instance]
+        reach = self.reachable_points()
+        d = np.min(
+            np.hypot(reach[:, None, 0] - pts[None, :, 0], reach[:, None, 1] - pts[None, :, 1]),
+            axis=1,
+        )
+        centre = pts.mean(axis=0)
+        for k in np.argsort(d, kind="stable"):
+            if d[k] > VISIBILITY_DISTANCE:
+                break
+            x, y = float(reach[k, 0]), float(reach[k, 1])
+            facing = round(math.degrees(math.atan2(centre[1] - y, centre[0] - x)) / YAW_STEP) % 8
+            for dyaw in (0, 1, -1, 2, -2, 3, -3, 4):
+                for pitch in (0, 1, 2, -1):
+                    lp = LatticePose(x, y, yaw=(facing + dyaw) % 8, pitch=pitch)
+                    if instance in sim.visible_instances(lp.pose(), category=cat):
+                        return lp
+        return None
+
+    # ------------------------------------------------------------------------- geodesic fields
+
+    def _cell(self, x: float, y: float) -> tuple[int, int]:
+        i = min(max(int(x / self.res), 0), self.nx - 1)
+        j = min(max(int(y / self.res), 0), self.ny - 1)
+        return i, j
+
+    def fields(self, category: int) -> tuple[np.ndarray, np.ndarray]:
+        """(heuristic field, success field) for a target category, in metres per grid cell.
+
+        The heuristic field is the geodesic distance over relaxed-free cells to any cell within
+        1.5 m of a target probe point (a lower bound, used by A*). The success field is the
+        geodesic distance over strictly free cells to cells from which a target point is within
+        1.5 m and unoccluded (``distance_to_success``).
+        """
+        got = self._fields.get(category)
+        if got is None:
+            pts = self.target_points(category)
+            if not len(pts):
+                raise ValueError(
+                    f"no instance of category {category} in scene {self.sim.scene.name}"
+                )
+            dmin = np.full(len(self.cells), np.inf)
+            for p in pts:
+                dmin = np.minimum(dmin, np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1]))
+            near = dmin.reshape(self.nx, self.ny)
+            goal_relaxed = self.free_relaxed & (near <= VISIBILITY_DISTANCE + self.res * _S)
+            heur = _dijkstra(self.free_relaxed, goal_relaxed, self.res, cut_corners=True)
+            goal_strict = np.zeros_like(self.free_strict)
+            cand = np.argwhere(self.free_strict & (near <= VISIBILITY_DISTANCE))
+            for i, j in cand:
+                x, y = self.cells[i * self.ny + j]
+                goal_strict[i, j] = self._sees_any(x, y, category)
+            succ = _dijkstra(self.free_strict, goal_strict, self.res, cut_corners=False)
+            got = (heur, succ)
+            self._fields[category] = got
+        return got
+
+    def _sees_any(self, x: float, y: float, category: int) -> bool:
+        """Line of sight from the eye at (x, y) to a target point within 1.5 m, any direction."""
+        return bool(
+            self.sim.visible_instances(Pose(x, y, 0.0, 0.0), category=category, in_frustum=False)
+        )
+
+    def distance_to_success(self, lp: LatticePose, category: int) -> float:
+        """Geodesic metres to the nearest position that sees a target within 1.5 m; 0 if visible."""
+        if self.visible(lp, category):
+            return 0.0
+        _, succ = self.fields(category)
+        value = float(succ[self._cell(lp.x, lp.y)])
+        return value if math.isfinite(value) else float("inf")
+
+    # ------------------------------------------------------------------------- shortest paths
+
+    def shortest_path(
+        self, start: LatticePose, category: int, *, max_expansions: int = 300_000
+    ) -> list[int] | None:
+        """Optimal action sequence from `start` to a pose that sees `category` (DONE excluded).
+
+        Returns None if no such pose is reachable within `max_expansions` A* expansions.
+        """
+        heur, _ = self.fields(category)
+        slack = 2 * self.res
+
+        def h(lp: LatticePose) -> int:
+            g = float(heur[self._cell(lp.x, lp.y)])
+            if not math.isfinite(g):
+                return 10**6
+            return max(0, math.ceil((g - slack) / STEP - 1e-9))
+
+        pitch_order = sorted(
+            range(PITCH_MIN // PITCH_STEP, PITCH_MAX // PITCH_STEP + 1),
+            key=lambda p: abs(p - start.pitch),
+        )
+        root = LatticePose(
+            start.x0, start.y0, start.a, start.b, start.c, start.d, start.yaw, start.pitch
+        )
+        key0 = (root.a, root.b, root.c, root.d, root.yaw)
+        best_g = {key0: 0}
+        parent: dict[tuple, tuple[tuple, int] | None] = {key0: None}
+        counter = 0
+        heap: list = [(h(root), 0, counter, key0, root, None)]
+        expanded = 0
+        while heap:
+            _f, neg_g, _, key, lp, goal_pitch = heapq.heappop(heap)
+            g = -neg_g
+            if goal_pitch is not None:
+                return self._unwind(parent, key, start.pitch, goal_pitch)
+            if g > best_g.get(key, math.inf):
+                continue
+            expanded += 1
+            if expanded > max_expansions:
+                return None
+            if self.near_target(lp.x, lp.y, category):
+                for pitch in pitch_order:
+                    probe = LatticePose(lp.x0, lp.y0, lp.a, lp.b, lp.c, lp.d, lp.yaw, pitch)
+                    if self.visible(probe, category):
+                        cost = g + abs(pitch - start.pitch)
+                        counter += 1
+                        heapq.heappush(heap, (cost, -cost, counter, key, lp, pitch))
+                        break
+            for action, nxt in (
+                (MOVE_AHEAD, lp.moved()),
+                (ROTATE_LEFT, lp.turned(1)),
+                (ROTATE_RIGHT, lp.turned(-1)),
+            ):
+                nkey = (nxt.a, nxt.b, nxt.c, nxt.d, nxt.yaw)
+                ng = g + 1
+                if ng >= best_g.get(nkey, math.inf):
+                    continue
+                if action == MOVE_AHEAD and not self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y):
+                    continue
+                best_g[nkey] = ng
+                parent[nkey] = (key, action)
+                counter += 1
+                heapq.heappush(heap, (ng + h(nxt), -ng, counter, nkey, nxt, None))
+        return None
+
+    @staticmethod
+    def _unwind(parent: dict, key: tuple, pitch0: int, pitch1: int) -> list[int]:
+        actions: list[int] = []
+        node = parent[key]
+        while node is not None:
+            key, action = node
+            actions.append(action)
+            node = parent[key]
+        actions.reverse()
+        look = LOOK_DOWN if pitch1 > pitch0 else LOOK_UP
+        return actions + [look] * abs(pitch1 - pitch0)
+
+
+def _clearance(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Distance from each point (P, 2) to the nearest box (N, 4)."""
+    dx = np.maximum(
+        np.maximum(boxes[None, :, 0] - points[:, None, 0], 0.0),
+        points[:, None, 0] - boxes[None, :, 2],
+    )
+    dy = np.maximum(
+        np.maximum(boxes[None, :, 1] - points[:, None, 1], 0.0),
+        points[:, None, 1] - boxes[None, :, 3],
+    )
+    return np.hypot(dx, dy).min(axis=1) if len(boxes) else np.full(len(points), np.inf)
+
+
+def _dijkstra(free: np.ndarray, goal: np.ndarray, res: float, *, cut_corners: bool) -> np.ndarray:
+    """Multi-source 8-connected geodesic distance (metres) from `goal` cells over `free` cells."""
+    nx, ny = free.shape
+    dist = np.full((nx, ny), np.inf)
+    heap = [(0.0, int(i), int(j)) for i, j in np.argwhere(goal & free)]
+    for _, i, j in heap:
+        dist[i, j] = 0.0
+    heapq.heapify(heap)
+    diag = res * math.sqrt(2.0)
+    steps = [(1, 0, res), (-1, 0, res), (0, 1, res), (0, -1, res),
+             (1, 1, diag), (1, -1, diag), (-1, 1, diag), (-1, -1, diag)]  # fmt: skip
+    free_l = free.tolist()
+    dist_l = dist.tolist()
+    while heap:
+        dcur, i, j = heapq.heappop(heap)
+        if dcur > dist_l[i][j]:
+            continue
+        for di, dj, cost in steps:
+            ni, nj = i + di, j + dj
+            if not (0 <= ni < nx and 0 <= nj < ny) or not free_l[ni][nj]:
+                continue
+            if di and dj and not cut_corners and not (free_l[i + di][j] and free_l[i][j + dj]):
+                continue
+            nd = dcur + cost
+            if nd < dist_l[ni][nj]:
+                dist_l[ni][nj] = nd
+                heapq.heappush(heap, (nd, ni, nj))
+    return np.array(dist_l)

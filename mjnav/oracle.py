@@ -1,0 +1,58 @@
+"""The oracle: an agent that follows a shortest path on the env's exact action graph, then DONE."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from mjnav.config import Action
+
+
+class ShortestPathAgent:
+    """Follows an optimal plan from the env's current state and calls DONE at its end.
+
+    It replans whenever the pose differs from the plan's expectation, so it also works when started
+    mid-episode. It reads the env's exact pose through ``env.unwrapped``, the one privilege an
+    oracle needs.
+
+    Args:
+        env: An ``mjnav/ObjectNav-v0`` env (wrappers are fine).
+    """
+
+    def __init__(self, env: gym.Env):
+        self.env = env
+        self._plan: list[int] = []
+        self._expect = None
+
+    def reset(self) -> None:
+        """Forget the current plan (call after ``env.reset``)."""
+        self._plan = []
+        self._expect = None
+
+    def act(self, obs: Any = None, info: dict[str, Any] | None = None) -> Action:
+        """The next action of an optimal path to success."""
+        base = self.env.unwrapped
+        lp = base.lattice_pose
+        if self._expect != lp or not self._plan:
+            path = base.navmesh.shortest_path(lp, base.target_index)
+            if path is None:
+                raise RuntimeError(f"no path to a {base.target_index} target from {lp}")
+            self._plan = [*path, Action.DONE]
+        action = Action(self._plan.pop(0))
+        self._expect = _predict(lp, action)
+        return action
+
+
+def _predict(lp, action: Action):
+    if action == Action.MOVE_AHEAD:
+        return lp.moved()
+    if action == Action.ROTATE_LEFT:
+        return lp.turned(1)
+    if action == Action.ROTATE_RIGHT:
+        return lp.turned(-1)
+    if action == Action.LOOK_UP:
+        return lp.looked(-1)
+    if action == Action.LOOK_DOWN:
+        return lp.looked(1)
+    return lp

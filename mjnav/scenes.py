@@ -1,0 +1,338 @@
+"""The 120 scenes: names, splits, and MJCF built from a layout and the prefabs in ``models/xml``.
+
+``build(name)`` composes the prefabs with ``dm_control.mjcf`` (one attachment per instance, named
+after the instance, so compiled names read ``Fridge_0/...``). The same name always gives the same
+XML, byte for byte.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from dm_control import mjcf
+
+from mjnav.catalog import KINDS
+from mjnav.layout import (
+    SCENES_PER_KIND,
+    SPLIT_RANGES,
+    WALL_HEIGHT,
+    WALL_THICKNESS,
+    Layout,
+    Placement,
+    parse_name,
+    plan,
+    targets_present,
+)
+
+#: Geom groups: what each camera shows (ego: 0-2, map: 0, 1, 3) and what rays hit (0, 1).
+GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING, GROUP_MARKER = 0, 1, 2, 3
+#: Name of the egocentric camera, the top-down map camera and the agent marker body.
+EGO_CAMERA, MAP_CAMERA, AGENT_BODY = "ego", "map", "agent"
+
+
+def xml_dir() -> Path:
+    """Folder of the prefab MJCF: inside the installed package, or ``models/xml`` in a checkout."""
+    installed = Path(__file__).parent / "xml"
+    if (installed / "Fridge.xml").exists():
+        return installed
+    checkout = Path(__file__).resolve().parents[1] / "models" / "xml"
+    if (checkout / "Fridge.xml").exists():
+        return checkout
+    raise FileNotFoundError(
+        f"mjnav's prefab MJCF files were found neither in {installed} nor in {checkout}; "
+        "reinstall the package (pip install mjnav) or run from a full checkout"
+    )
+
+
+def names(split: str | None = None, kind: str | None = None) -> list[str]:
+    """Scene names, optionally restricted to a split ("train", "val", "test") and/or a kind.
+
+    Raises:
+        ValueError: for an unknown split or kind.
+    """
+    if split is not None and split not in SPLIT_RANGES:
+        raise ValueError(f"unknown split {split!r}; valid splits: {sorted(SPLIT_RANGES)}")
+    if kind is not None and kind not in KINDS:
+        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)}")
+    indices = SPLIT_RANGES[split] if split else range(1, SCENES_PER_KIND + 1)
+    kinds = (kind,) if kind else KINDS
+    return [f"{k}_{i:02d}" for k in kinds for i in indices]
+
+
+def split_of(name: str) -> str:
+    """The split ("train", "val" or "test") a scene belongs to."""
+    _, index = parse_name(name)
+    return next(s for s, r in SPLIT_RANGES.items() if index in r)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SceneObject:
+    """A target instance in a scene, with its nominal bounding box (from the prefab catalogue)."""
+
+    name: str
+    category: str
+    position: tuple[float, float, float]
+    aabb_min: tuple[float, float, float]
+    aabb_max: tuple[float, float, float]
+
+
+@dataclass(frozen=True, kw_only=True, eq=False)
+class Scene:
+    """A built scene: its layout, the MJCF model and the target instances in it."""
+
+    name: str
+    kind: str
+    layout: Layout
+    mjcf: mjcf.RootElement
+    objects: tuple[SceneObject, ...]
+
+    @property
+    def targets(self) -> list[str]:
+        """Target categories present in this scene, in the kind's order."""
+        return targets_present(self.layout)
+
+    def to_xml(self) -> str:
+        """The scene as one self-contained MJCF document (no external assets)."""
+        return self.mjcf.to_xml_string(precision=6)
+
+
+@functools.cache
+def _prefab_text(prefab: str) -> str:
+    path = xml_dir() / f"{prefab}.xml"
+    return path.read_text()
+
+
+def _scale_tree(model: mjcf.RootElement, s: float) -> None:
+    if s == 1.0:
+        return
+    for el in (*model.find_all("geom"), *model.find_all("body")):
+        if el.pos is not None:
+            el.pos = np.asarray(el.pos) * s
+        if getattr(el, "fromto", None) is not None:
+            el.fromto = np.asarray(el.fromto) * s
+        if el.tag == "geom" and el.size is not None:
+            el.size = np.asarray(el.size) * s
+
+
+def _instance(p: Placement) -> mjcf.RootElement:
+    child = mjcf.from_xml_string(_prefab_text(p.prefab))
+    child.model = p.name
+    _scale_tree(child, p.scale)
+    main = child.find("material", "main")
+    if main is not None and main.rgba is not None:
+        rgba = np.asarray(main.rgba, dtype=float).copy()
+        rgba[:3] = np.clip(rgba[:3] * np.asarray(p.tint), 0.0, 1.0)
+        main.rgba = np.round(rgba, 4)
+    return child
+
+
+def _yaw_quat(yaw: int) -> list[float]:
+    half = yaw * math.pi / 4
+    return [round(math.cos(half), 6), 0.0, 0.0, round(math.sin(half), 6)]
+
+
+def _floor_rects(layout: Layout) -> list[tuple[float, float, float, float]]:
+    """The room outline as one or two axis-aligned rectangles."""
+    w, d = layout.size
+    if layout.cut is None:
+        return [(0.0, 0.0, w, d)]
+    cx0, cy0, cx1, cy1 = layout.cut
+    # Split along x at the cut's inner x edge: a full-depth strip and a partial strip.
+    if cx0 <= 0.0:
+        full, part_x = (cx1, 0.0, w, d), (0.0, cx1)
+    else:
+        full, part_x = (0.0, 0.0, cx0, d), (cx0, w)
+    part_y = (cy1, d) if cy0 <= 0.0 else (0.0, cy0)
+    return [full, (part_x[0], part_y[0], part_x[1], part_y[1])]
+
+
+def _box(body, name: str, rect, z0: float, z1: float, **kw) -> None:
+    x0, y0, x1, y1 = rect
+    body.add(
+        "geom",
+        name=name,
+        type="box",
+        pos=[round((x0 + x1) / 2, 5), round((y0 + y1) / 2, 5), round((z0 + z1) / 2, 5)],
+        size=[round((x1 - x0) / 2, 5), round((y1 - y0) / 2, 5), round((z1 - z0) / 2, 5)],
+        **kw,
+    )
+
+
+def _structure(root: mjcf.RootElement, layout: Layout) -> None:
+    st = layout.style
+    w, d = layout.size
+    root.asset.add(
+        "texture",
+        name="floor_tex",
+        type="2d",
+        builtin="checker",
+        width=64,
+        height=64,
+        rgb1=list(st.floor_rgb),
+        rgb2=list(st.floor_rgb2),
+    )
+    root.asset.add(
+        "material",
+        name="floor",
+        texture="floor_tex",
+        texrepeat=[st.floor_tiles] * 2,
+        texuniform=True,
+        specular=0.1,
+        shininess=0.1,
+    )
+    root.asset.add("material", name="wall", rgba=[*st.wall_rgb, 1.0], specular=0.05)
+    root.asset.add("material", name="ceiling", rgba=[*st.ceiling_rgb, 1.0], specular=0.0)
+    root.asset.add("material", name="skirting", rgba=[0.35, 0.33, 0.3, 1.0])
+    wb = root.worldbody
+    for i, rect in enumerate(_floor_rects(layout)):
+        _box(wb, f"floor_{i}", rect, -0.05, 0.0, material="floor", group=GROUP_STRUCTURE)
+        _box(
+            wb,
+            f"ceiling_{i}",
+            rect,
+            WALL_HEIGHT,
+            WALL_HEIGHT + 0.05,
+            material="ceiling",
+            group=GROUP_CEILING,
+        )
+    for i, (rect, rgb) in enumerate(layout.rugs):
+        root.asset.add("material", name=f"rug_{i}", rgba=[*rgb, 1.0], specular=0.0)
+        _box(wb, f"rug_{i}", rect, 0.0, 0.006, material=f"rug_{i}", group=GROUP_STRUCTURE)
+    t = WALL_THICKNESS
+    for i, (p0, p1, n) in enumerate(layout.walls()):
+        xs, ys = sorted((p0[0], p1[0])), sorted((p0[1], p1[1]))
+        if abs(n[0]) > 0.5:  # wall along y; outside is -n
+            x_out = p0[0] - n[0] * t
+            rect = (min(p0[0], x_out), ys[0] - t, max(p0[0], x_out), ys[1] + t)
+            skirt = (
+                min(p0[0], p0[0] + n[0] * 0.015),
+                ys[0],
+                max(p0[0], p0[0] + n[0] * 0.015),
+                ys[1],
+            )
+        else:
+            y_out = p0[1] - n[1] * t
+            rect = (xs[0] - t, min(p0[1], y_out), xs[1] + t, max(p0[1], y_out))
+            skirt = (
+                xs[0],
+                min(p0[1], p0[1] + n[1] * 0.015),
+                xs[1],
+                max(p0[1], p0[1] + n[1] * 0.015),
+            )
+        _box(wb, f"wall_{i}", rect, 0.0, WALL_HEIGHT, material="wall", group=GROUP_STRUCTURE)
+        _box(wb, f"skirting_{i}", skirt, 0.0, 0.08, material="skirting", group=GROUP_STRUCTURE)
+    # Lights: no shadows (SPEC §1: shadows cost ~5x on a CPU).
+    cx, cy = w / 2, d / 2
+    wb.add(
+        "light",
+        name="sun",
+        directional=True,
+        pos=[cx, cy, WALL_HEIGHT],
+        dir=[0.3, 0.2, -1.0],
+        diffuse=[0.45, 0.45, 0.42],
+        specular=[0.05] * 3,
+        castshadow=False,
+    )
+    for i, (lx, ly) in enumerate(((w * 0.3, d * 0.3), (w * 0.7, d * 0.7))):
+        if layout.inside(lx, ly):
+            wb.add(
+                "light",
+                name=f"lamp_{i}",
+                pos=[round(lx, 4), round(ly, 4), WALL_HEIGHT - 0.1],
+                dir=[0, 0, -1],
+                diffuse=[0.25, 0.25, 0.23],
+                attenuation=[1, 0.1, 0.02],
+                castshadow=False,
+            )
+
+
+def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
+    w, d = layout.size
+    root.worldbody.add("camera", name=EGO_CAMERA, pos=[w / 2, d / 2, 1.5], fovy=90)
+    extent = max(w, d) + 0.6
+    root.worldbody.add(
+        "camera",
+        name=MAP_CAMERA,
+        projection="orthographic",
+        fovy=round(extent, 3),
+        pos=[round(w / 2, 4), round(d / 2, 4), 8.0],
+        quat=[1, 0, 0, 0],
+    )
+    # The agent as the map sees it: a disc of the footprint radius plus a heading wedge.
+    marker = root.worldbody.add("body", name=AGENT_BODY, mocap=True, pos=[w / 2, d / 2, 0.0])
+    root.asset.add("material", name="agent", rgba=[0.1, 0.45, 0.95, 1.0])
+    root.asset.add("material", name="agent_nose", rgba=[0.95, 0.2, 0.1, 1.0])
+    marker.add(
+        "geom",
+        name="agent_disc",
+        type="cylinder",
+        size=[0.2, 0.01],
+        pos=[0, 0, 2.0],
+        material="agent",
+        group=GROUP_MARKER,
+        contype=0,
+        conaffinity=0,
+    )
+    marker.add(
+        "geom",
+        name="agent_nose",
+        type="box",
+        size=[0.1, 0.03, 0.012],
+        pos=[0.12, 0, 2.0],
+        material="agent_nose",
+        group=GROUP_MARKER,
+        contype=0,
+        conaffinity=0,
+    )
+
+
+def _settings(root: mjcf.RootElement, render_size: int) -> None:
+    root.option.flag.contact = "disable"
+    root.option.flag.gravity = "disable"
+    q = root.visual.quality
+    q.shadowsize, q.offsamples, q.numslices, q.numstacks, q.numquads = 0, 0, 12, 6, 1
+    g = root.visual.get_children("global")
+    g.offwidth, g.offheight = render_size, render_size
+    hl = root.visual.headlight
+    hl.ambient, hl.diffuse, hl.specular = [0.35] * 3, [0.35] * 3, [0.05] * 3
+    root.visual.map.znear = 0.01
+
+
+def build_from_layout(layout: Layout, *, render_size: int = 1024) -> Scene:
+    """MJCF for a planned layout (the seam used by tests and by ``build``)."""
+    root = mjcf.RootElement(model=layout.name)
+    _settings(root, render_size)
+    _structure(root, layout)
+    _cameras(root, layout)
+    objects = []
+    for p in layout.placements:
+        frame = root.worldbody.attach(_instance(p))
+        frame.pos = list(p.pos)
+        frame.quat = _yaw_quat(p.yaw)
+        if p.category is not None:
+            x0, y0, x1, y1 = p.footprint()
+            objects.append(
+                SceneObject(
+                    name=p.name,
+                    category=p.category,
+                    position=p.pos,
+                    aabb_min=(x0, y0, p.pos[2]),
+                    aabb_max=(x1, y1, p.top()),
+                )
+            )
+    return Scene(
+        name=layout.name, kind=layout.kind, layout=layout, mjcf=root, objects=tuple(objects)
+    )
+
+
+def build(name: str, *, attempt: int | None = None) -> Scene:
+    """Build scene `name` (e.g. ``"kitchen_07"``).
+
+    Raises:
+        ValueError: if the name is not one of ``names()``.
+    """
+    return build_from_layout(plan(name, attempt))

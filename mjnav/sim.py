@@ -1,0 +1,354 @@
+"""The simulator: one compiled scene, its egocentric camera, collisions and ray-cast visibility.
+
+The scene is static (nothing is ever stepped): after one ``mj_kinematics`` every geom has its world
+pose, so collisions are 2D disc-versus-box tests against the geoms' world bounding boxes, and
+visibility is one batch of ``mj_multiRay`` calls from the camera. The camera pose is written into
+``data.cam_xpos``/``cam_xmat`` directly, which is all the renderer reads.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from dm_control import mjcf
+from dm_control.mujoco import engine, wrapper
+
+from mjnav.catalog import CATEGORY_INDEX
+from mjnav.layout import AGENT_RADIUS, EYE_HEIGHT, GRID
+from mjnav.scenes import (
+    AGENT_BODY,
+    EGO_CAMERA,
+    GROUP_CEILING,
+    GROUP_MARKER,
+    GROUP_OBJECTS,
+    GROUP_STRUCTURE,
+    MAP_CAMERA,
+    Scene,
+)
+
+#: Height of the agent's body: geoms whose bounding box starts below it block the footprint.
+AGENT_HEIGHT = 1.8
+#: Horizontal distance within which a visible instance counts (AI2-THOR's visibilityDistance).
+VISIBILITY_DISTANCE = 1.5
+
+_GL_HELP = (
+    "mjnav renders headless through EGL (MUJOCO_GL=egl) and could not create an OpenGL context. "
+    "On Debian/Ubuntu install the Mesa EGL driver: `apt-get install libegl1 libgl1-mesa-dri` "
+    "(plus libglvnd0); on other systems install an EGL-capable OpenGL driver, or set MUJOCO_GL "
+    "to another backend."
+)
+
+
+_FORK_HELP = (
+    "this process was forked from a parent that had already rendered with OpenGL; EGL contexts "
+    "do not survive fork() (the child would hang). Start workers with 'spawn' or 'forkserver', "
+    "e.g. gymnasium.make_vec(..., vectorization_mode='async', "
+    "vector_kwargs={'context': 'forkserver'}), or create the vector env before rendering."
+)
+#: Process that made this module's first GL context (inherited by fork(), so a child can tell).
+_GL_PID: int | None = None
+
+
+class RenderingUnavailableError(RuntimeError):
+    """No OpenGL context could be made for offscreen rendering."""
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Agent pose: position on the floor, heading (0 = +x, CCW) and AI2-THOR horizon (down +)."""
+
+    x: float
+    y: float
+    yaw_deg: float
+    pitch_deg: float
+
+
+def camera_frame(yaw_deg: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Forward, right and up unit vectors of the camera for a heading and a horizon angle."""
+    yaw, pitch = math.radians(yaw_deg), math.radians(pitch_deg)
+    fwd = np.array(
+        [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch)]
+    )
+    right = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
+    up = np.cross(right, fwd)
+    return fwd, right, up
+
+
+def _segment_box_distance(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
+    """Exact distance from segment p0-p1 to each axis-aligned box (N, 4: xmin, ymin, xmax, ymax)."""
+
+    def point_box(p: np.ndarray) -> np.ndarray:
+        dx = np.maximum(np.maximum(boxes[:, 0] - p[0], 0.0), p[0] - boxes[:, 2])
+        dy = np.maximum(np.maximum(boxes[:, 1] - p[1], 0.0), p[1] - boxes[:, 3])
+        return np.hypot(dx, dy)
+
+    dist = np.minimum(point_box(p0), point_box(p1))
+    seg = p1 - p0
+    seg_len2 = float(seg @ seg)
+    if seg_len2 == 0.0:
+        return dist
+    # Corners to the segment.
+    for cx, cy in ((0, 1), (2, 1), (2, 3), (0, 3)):
+        c = boxes[:, [cx, cy]]
+        t = np.clip(((c - p0) @ seg) / seg_len2, 0.0, 1.0)
+        proj = p0 + t[:, None] * seg
+        dist = np.minimum(dist, np.hypot(*(c - proj).T))
+    # A segment crossing a box (slab test) has distance 0.
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(seg != 0, 1.0 / np.where(seg != 0, seg, 1.0), np.inf)
+        t0 = (boxes[:, :2] - p0) * inv
+        t1 = (boxes[:, 2:] - p0) * inv
+    tmin = np.where(seg != 0, np.minimum(t0, t1), -np.inf)
+    tmax = np.where(seg != 0, np.maximum(t0, t1), np.inf)
+    inside_slab = np.where(seg != 0, True, (p0 >= boxes[:, :2]) & (p0 <= boxes[:, 2:]))
+    enter, leave = tmin.max(axis=1), tmax.min(axis=1)
+    crosses = inside_slab.all(axis=1) & (enter <= leave) & (leave >= 0.0) & (enter <= 1.0)
+    return np.where(crosses, 0.0, dist)
+
+
+class Simulator:
+    """A compiled scene with an egocentric camera.
+
+    Args:
+        scene: The scene from ``mjnav.scenes.build``.
+        size: Side of the square egocentric image in pixels.
+    """
+
+    def __init__(self, scene: Scene, *, size: int = 224):
+        self.scene = scene
+        self.size = size
+        self.physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
+        self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
+        mujoco.mj_kinematics(self.model, self.data)
+        m = self.model
+        self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
+        self._map_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, MAP_CAMERA)
+        self._agent_mocap = int(
+            m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, AGENT_BODY)]
+        )
+        self._index_instances()
+        self._index_obstacles()
+        self._cameras: dict[tuple[str, int], engine.Camera] = {}
+        self._ego_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING))
+        self._map_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_MARKER))
+        self._ray_groups = np.zeros(6, dtype=np.uint8)
+        self._ray_groups[[GROUP_OBJECTS, GROUP_STRUCTURE]] = 1
+        self.pose = Pose(0.0, 0.0, 0.0, 0.0)
+
+    # ------------------------------------------------------------------------- indexing
+
+    def _index_instances(self) -> None:
+        """Map every geom to its target instance (or -1), and each instance to its category."""
+        m = self.model
+        targets = {o.name: o for o in self.scene.objects}
+        self.instance_names: list[str] = []
+        self.instance_category: list[int] = []
+        by_root: dict[int, int] = {}
+        for body in range(1, m.nbody):
+            if m.body_parentid[body] != 0:
+                continue
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body) or ""
+            inst = name.rstrip("/")
+            if inst in targets:
+                by_root[body] = len(self.instance_names)
+                self.instance_names.append(inst)
+                self.instance_category.append(CATEGORY_INDEX[targets[inst].category])
+        roots = m.body_rootid[m.geom_bodyid]
+        self.geom_instance = np.array([by_root.get(int(r), -1) for r in roots], dtype=np.int32)
+        lut = np.array([*self.instance_category, -1], dtype=np.int16)
+        # Category per geom (-1 for walls and furniture); index -1 of the LUT is the "none" slot.
+        self.geom_category = lut[self.geom_instance]
+        self.instance_category_arr = np.asarray(self.instance_category, dtype=np.int16)
+        # Visibility probe points: the centre of every geom of the instance.
+        xpos = self.data.geom_xpos
+        self.instance_points = [
+            xpos[self.geom_instance == i].copy() for i in range(len(self.instance_names))
+        ]
+
+    def _index_obstacles(self) -> None:
+        """World bounding boxes of everything that stands in the agent's way."""
+        m, d = self.model, self.data
+        centre_local, half_local = m.geom_aabb[:, :3], m.geom_aabb[:, 3:]
+        xmat = d.geom_xmat.reshape(-1, 3, 3)
+        centre = d.geom_xpos + np.einsum("nij,nj->ni", xmat, centre_local)
+        half = np.einsum("nij,nj->ni", np.abs(xmat), half_local)
+        lo, hi = centre - half, centre + half
+        self.geom_aabb_world = np.concatenate([lo, hi], axis=1)
+        groups = m.geom_group
+        keep = (
+            ((groups == GROUP_OBJECTS) | (groups == GROUP_STRUCTURE))
+            & (lo[:, 2] < AGENT_HEIGHT)
+            & (hi[:, 2] > 0.01)
+        )
+        self.obstacles = np.ascontiguousarray(
+            np.stack([lo[keep, 0], lo[keep, 1], hi[keep, 0], hi[keep, 1]], 1)
+        )
+
+    # ------------------------------------------------------------------------- geometry queries
+
+    def is_free(self, x: float, y: float) -> bool:
+        """Whether the agent's disc fits at (x, y) inside the room without touching anything."""
+        if not self.scene.layout.inside(x, y):
+            return False
+        p = np.array([x, y])
+        return bool(_segment_box_distance(p, p, self.obstacles).min() >= AGENT_RADIUS)
+
+    def path_free(self, x0: float, y0: float, x1: float, y1: float) -> bool:
+        """Whether the disc can slide in a straight line from (x0, y0) to (x1, y1)."""
+        d = _segment_box_distance(np.array([x0, y0]), np.array([x1, y1]), self.obstacles)
+        return bool(d.min() >= AGENT_RADIUS)
+
+    def grid_points(self) -> np.ndarray:
+        """All 0.25 m lattice points strictly inside the room's bounding box, as (N, 2)."""
+        w, d = self.scene.layout.size
+        xs = np.arange(1, math.floor(w / GRID - 1e-9) + 1) * GRID
+        ys = np.arange(1, math.floor(d / GRID - 1e-9) + 1) * GRID
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        return np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+    # ------------------------------------------------------------------------- visibility
+
+    def eye(self, x: float, y: float) -> np.ndarray:
+        return np.array([x, y, EYE_HEIGHT])
+
+    def visible_instances(
+        self,
+        pose: Pose,
+        *,
+        category: int | None = None,
+        max_distance: float | None = VISIBILITY_DISTANCE,
+        in_frustum: bool = True,
+    ) -> list[int]:
+        """Instances visible from `pose` (SPEC §4).
+
+        An instance is visible when one of its probe points is inside the camera frustum (skipped
+        when ``in_frustum`` is False), within ``max_distance`` horizontally of the agent's axis (no
+        limit for None), and the ray from the camera towards that point hits the instance first.
+        """
+        eye = self.eye(pose.x, pose.y)
+        fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
+        found = []
+        for inst, pts in enumerate(self.instance_points):
+            if category is not None and self.instance_category[inst] != category:
+                continue
+            v = pts - eye
+            mask = np.ones(len(pts), dtype=bool)
+            if max_distance is not None:
+                mask &= np.hypot(v[:, 0], v[:, 1]) <= max_distance
+            if in_frustum:
+                z = v @ fwd
+                tan = 1.0  # tan(45 deg): vertical FOV 90 deg, square image
+                mask &= (z > 1e-6) & (np.abs(v @ right) <= tan * z) & (np.abs(v @ up) <= tan * z)
+            if mask.any() and self._rays_hit(eye, v[mask], inst):
+                found.append(inst)
+        return found
+
+    def _rays_hit(self, eye: np.ndarray, vecs: np.ndarray, inst: int) -> bool:
+        n = len(vecs)
+        dirs = vecs / np.linalg.norm(vecs, axis=1, keepdims=True)
+        geomid = np.full(n, -1, dtype=np.int32)
+        dist = np.zeros(n)
+        mujoco.mj_multiRay(
+            self.model,
+            self.data,
+            eye,
+            dirs.ravel(),
+            self._ray_groups,
+            1,
+            -1,
+            geomid,
+            dist,
+            None,
+            n,
+            100.0,
+        )
+        hit = geomid[geomid >= 0]
+        return bool((self.geom_instance[hit] == inst).any())
+
+    # ------------------------------------------------------------------------- rendering
+
+    def _scene_option(self, groups: tuple[int, ...]) -> wrapper.MjvOption:
+        opt = wrapper.MjvOption()
+        opt.geomgroup[:] = 0
+        for g in groups:
+            opt.geomgroup[g] = 1
+        return opt
+
+    def _camera(self, which: str, size: int) -> engine.Camera:
+        key = (which, size)
+        cam = self._cameras.get(key)
+        if cam is None:
+            global _GL_PID
+            if _GL_PID is not None and os.getpid() != _GL_PID:
+                raise RenderingUnavailableError(_FORK_HELP)
+            cam_id = self._ego_id if which == "ego" else self._map_id
+            try:
+                cam = engine.Camera(self.physics, size, size, camera_id=cam_id)
+            except Exception as err:  # dm_control raises several types when EGL is missing
+                raise RenderingUnavailableError(f"{_GL_HELP} (cause: {err!r})") from err
+            _GL_PID = os.getpid()
+            self._cameras[key] = cam
+        return cam
+
+    def set_pose(self, pose: Pose) -> None:
+        """Put the egocentric camera at the agent's eye with the pose's heading and horizon."""
+        fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
+        self.data.cam_xpos[self._ego_id] = self.eye(pose.x, pose.y)
+        # MuJoCo cameras look along -z with +y up; columns of cam_xmat are the camera axes.
+        self.data.cam_xmat[self._ego_id] = np.stack([right, up, -fwd], axis=1).ravel()
+        self.pose = pose
+
+    def render(
+        self, *, rgb: bool = True, depth: bool = False, segmentation: bool = False
+    ) -> dict[str, np.ndarray]:
+        """Egocentric frames at the current pose: any of rgb (H, W, 3) uint8, depth (H, W)
+        float32 metres, and ``instance`` (H, W) int32 target-instance ids (-1 elsewhere)."""
+        cam = self._camera("ego", self.size)
+        out: dict[str, np.ndarray] = {}
+        if rgb:
+            out["rgb"] = cam.render(scene_option=self._ego_option).copy()
+        if depth:
+            out["depth"] = cam.render(depth=True, scene_option=self._ego_option).astype(np.float32)
+        if segmentation:
+            seg = cam.render(segmentation=True, scene_option=self._ego_option)
+            geom_ids, obj_types = seg[..., 0], seg[..., 1]
+            is_geom = obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)
+            inst = np.full(geom_ids.shape, -1, dtype=np.int32)
+            inst[is_geom] = self.geom_instance[geom_ids[is_geom]]
+            out["instance"] = inst
+        return out
+
+    def render_map(self, pose: Pose | None = None, size: int = 512) -> np.ndarray:
+        """Top-down orthographic view of the room with the agent marker at `pose`."""
+        pose = pose or self.pose
+        self.data.mocap_pos[self._agent_mocap] = [pose.x, pose.y, 0.0]
+        half = math.radians(pose.yaw_deg) / 2
+        self.data.mocap_quat[self._agent_mocap] = [math.cos(half), 0.0, 0.0, math.sin(half)]
+        mujoco.mj_kinematics(self.model, self.data)
+        self.set_pose(self.pose)  # mj_kinematics recomputed the ego camera from the model
+        return self._camera("map", size).render(scene_option=self._map_option).copy()
+
+    def map_pixel(self, x: float, y: float, size: int = 512) -> tuple[float, float]:
+        """Pixel (column, row) of a floor point in ``render_map(size=size)``."""
+        cam = self.model.cam_fovy[self._map_id]
+        cx, cy = self.model.cam_pos[self._map_id][:2]
+        scale = size / cam
+        return ((x - cx) * scale + size / 2, size / 2 - (y - cy) * scale)
+
+    def close(self) -> None:
+        """Free the cameras and GL contexts (in order: no EGL tracebacks at exit)."""
+        for cam in self._cameras.values():
+            cam._scene.free()
+        self._cameras.clear()
+        if self.physics is not None:
+            self.physics.free()
+            self.physics = None
+
+    def __del__(self):
+        with contextlib.suppress(Exception):
+            self.close()

@@ -1,0 +1,42 @@
+"""The command line."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import mujoco
+from PIL import Image
+
+from mjnav.cli import main
+
+
+def test_scenes_list(capsys):
+    assert main(["scenes", "list", "--split", "val", "--kind", "bedroom"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [ln.split()[0] for ln in lines] == [f"bedroom_{i}" for i in range(21, 26)]
+
+
+def test_scenes_show_and_export(tmp_path):
+    png = tmp_path / "sheet.png"
+    assert main(["scenes", "show", "kitchen_01", "--out", str(png), "--size", "64"]) == 0
+    img = Image.open(png)
+    assert img.size == (256, 146)
+    assert main(["scenes", "export", "kitchen_01", "--out", str(tmp_path / "x")]) == 0
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "x" / "kitchen_01.xml"))
+    assert model.ngeom > 50
+
+
+def test_unknown_scene_is_a_clear_error(capsys):
+    assert main(["scenes", "export", "kitchen_77", "--out", "/tmp"]) == 2
+    assert "valid scene names" in capsys.readouterr().err
+
+
+def test_python_dash_m_entry_point():
+    out = subprocess.run(
+        [sys.executable, "-m", "mjnav", "scenes", "list"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert len(out.stdout.splitlines()) == 120

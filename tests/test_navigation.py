@@ -1,0 +1,126 @@
+"""Shortest paths on the exact action graph, distance to success, and the oracle."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import mjnav
+from mjnav.navigation import (
+    DONE,
+    LOOK_DOWN,
+    LOOK_UP,
+    MOVE_AHEAD,
+    ROTATE_LEFT,
+    ROTATE_RIGHT,
+    LatticePose,
+)
+
+
+def brute_force_length(nav, start: LatticePose, category: int, limit: int) -> int | None:
+    """Breadth-first search over full poses (position, yaw, pitch): no heuristic, no shortcuts."""
+    frontier = [start]
+    seen = {start}
+    for depth in range(limit + 1):
+        nxt = []
+        for lp in frontier:
+            if nav.visible(lp, category):
+                return depth
+            for cand in (lp.moved(), lp.turned(1), lp.turned(-1), lp.looked(1), lp.looked(-1)):
+                if cand in seen or not -1 <= cand.pitch <= 2:
+                    continue
+                moved = (cand.x, cand.y) != (lp.x, lp.y)
+                if moved and not nav.sim.path_free(lp.x, lp.y, cand.x, cand.y):
+                    continue
+                seen.add(cand)
+                nxt.append(cand)
+        frontier = nxt
+    return None
+
+
+def replay(nav, start: LatticePose, actions: list[int]) -> LatticePose:
+    lp = start
+    for a in actions:
+        if a == MOVE_AHEAD:
+            n = lp.moved()
+            assert nav.sim.path_free(lp.x, lp.y, n.x, n.y)
+            lp = n
+        elif a in (ROTATE_LEFT, ROTATE_RIGHT):
+            lp = lp.turned(1 if a == ROTATE_LEFT else -1)
+        elif a in (LOOK_UP, LOOK_DOWN):
+            lp = lp.looked(-1 if a == LOOK_UP else 1)
+    return lp
+
+
+@pytest.mark.parametrize("scene", ["kitchen_03", "living_room_05", "bedroom_04", "bathroom_06"])
+def test_astar_is_optimal_against_brute_force(scene, world_cache):
+    world = world_cache(scene)
+    nav, sim = world.nav, world.sim
+    rng = np.random.default_rng(1)
+    pts = nav.reachable_points()
+    checked = 0
+    for _ in range(40):
+        x, y = pts[rng.integers(len(pts))]
+        cat = sim.instance_category[int(rng.integers(len(sim.instance_names)))]
+        start = LatticePose(float(x), float(y), yaw=int(rng.integers(8)))
+        path = nav.shortest_path(start, cat)
+        assert path is not None
+        end = replay(nav, start, path)
+        assert nav.visible(end, cat)  # the path ends in a success state
+        if len(path) <= 7:  # brute force grows fast; short paths cover the exactness
+            assert brute_force_length(nav, start, cat, len(path)) == len(path), (scene, start, cat)
+            checked += 1
+    assert checked >= 3
+
+
+def test_distance_to_success_is_zero_when_visible_and_shrinks_along_the_oracle_path(world_cache):
+    world = world_cache("living_room_04")
+    nav, sim = world.nav, world.sim
+    cat = sim.instance_category[0]
+    pts = nav.reachable_points()
+    start = LatticePose(float(pts[0][0]), float(pts[0][1]), yaw=0)
+    path = nav.shortest_path(start, cat)
+    dists = []
+    lp = start
+    for a in path:
+        dists.append(nav.distance_to_success(lp, cat))
+        lp = replay(nav, lp, [a])
+    assert nav.distance_to_success(lp, cat) == 0.0
+    assert dists[0] >= dists[-1]
+    assert all(np.isfinite(dists))
+
+
+@pytest.mark.parametrize("split", ["val", "test"])
+def test_oracle_reaches_sr_and_spl_one_on_episode_list(split):
+    episodes = mjnav.episodes.load(split)
+    env = gym.make(mjnav.ENV_ID, scenes=split, observations=("target",), render_size=32)
+    agent = mjnav.ShortestPathAgent(env)
+    records = []
+    for ep in episodes[::40]:  # 25 episodes spread over the split's scenes and kinds
+        obs, info = env.reset(options=ep.reset_options())
+        assert info["optimal_length"] == ep.optimal_length
+        agent.reset()
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(agent.act(obs, info))
+            done = term or trunc
+        records.append({**info})
+    summary = mjnav.metrics.summarize(records)
+    assert summary["success"] == 1.0 and summary["spl"] == 1.0
+    env.close()
+
+
+def test_oracle_replans_from_mid_episode():
+    env = gym.make(mjnav.ENV_ID, scenes="kitchen_05", observations=("target",), render_size=32)
+    obs, info = env.reset(seed=3)
+    for a in (ROTATE_LEFT, MOVE_AHEAD, ROTATE_LEFT):
+        obs, _, _, _, info = env.step(a)
+    agent = mjnav.ShortestPathAgent(env)
+    done = False
+    while not done:
+        action = agent.act(obs, info)
+        obs, _, term, trunc, info = env.step(action)
+        done = term or trunc
+    assert action == DONE and info["success"]
+    env.close()

@@ -1,0 +1,196 @@
+"""Tests of agents.crest.train: presets and CLI, smoke runs of every variant, checkpoints, resume, torchrun."""
+
+from __future__ import annotations
+
+import csv
+import os
+import shutil
+import socket
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from agents.crest import checkpoint as ckpt  # noqa: E402
+from agents.crest import presets, train  # noqa: E402
+from agents.crest.factory import VARIANTS  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: A tiny run: 32 px, 1-2 envs in-process, 8-step rollouts, a small network.
+TINY = [
+    "--preset", "quick", "--render-size", "32", "--num-envs", "2", "--minibatches", "1",
+    "--rollout-steps", "8", "--epochs", "1", "--max-episode-steps", "12",
+    "--scenes", "bathroom_07", "--eval-every", "0", "--record-every", "0",
+    "--checkpoint-every", "1", "--vectorization", "sync", "--quiet", "--torch-threads", "1",
+    "--model", "d_model=32", "--model", "nhead=2", "--model", "dim_feedforward=32",
+    "--model", "lstm_hidden=32",
+]  # fmt: skip
+
+
+def _log_rows(out: Path) -> list[dict[str, str]]:
+    with open(out / "log.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_presets_are_frozen_and_the_cli_overrides_them():
+    assert presets.QUICK.render_size <= 96 and presets.PAPER.render_size == 224
+    assert presets.PAPER.model == {} and presets.PAPER.scenes == "train"
+    assert presets.PAPER.total_episodes == 2_000_000
+    with pytest.raises(dataclasses_error()):
+        presets.QUICK.num_envs = 3  # type: ignore[misc]
+    args = train.build_parser().parse_args(
+        ["--out", "x", "--total-steps", "1e4", "--num-envs", "4", "--scenes", "kitchen_01,bedroom_20",
+         "--seed", "3", "--model", "num_layers=2", "--max-episode-steps", "none"]
+    )  # fmt: skip
+    cfg = presets.resolve("quick", presets.overrides_from_args(args))
+    assert cfg.total_steps == 10_000 and cfg.num_envs == 4 and cfg.seed == 3
+    assert cfg.scenes == ("kitchen_01", "bedroom_20") and cfg.max_episode_steps is None
+    assert cfg.model["num_layers"] == 2 and cfg.model["backbone"] == "light"  # merged
+    assert presets.TrainConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="divisible"):
+        presets.resolve("quick", {"num_envs": 3, "minibatches": 2})
+    with pytest.raises(ValueError, match="unknown variant"):
+        presets.resolve("quick", {"variant": "nope"})
+
+
+def dataclasses_error() -> type[Exception]:
+    import dataclasses
+
+    return dataclasses.FrozenInstanceError
+
+
+TRAINABLE = [v for v in VARIANTS if v != "random"]
+
+
+@pytest.mark.parametrize("variant", TRAINABLE)
+def test_every_variant_trains_a_few_updates(tmp_path, variant):
+    out = tmp_path / variant
+    code = train.main([*TINY, "--variant", variant, "--out", str(out), "--total-steps", "32"])
+    assert code == 0
+    rows = _log_rows(out)
+    assert [int(r["step"]) for r in rows] == [16, 32]
+    for r in rows:
+        for k in ("policy_loss", "value_loss", "entropy"):
+            assert float(r[k]) == pytest.approx(float(r[k])) and abs(float(r[k])) < 1e6
+    doc = ckpt.load(out / "last.pt")
+    assert doc["variant"] == variant and doc["step"] == 32 and doc["update"] == 2
+    assert (out / "metrics.jsonl").read_text().count("\n") == 2
+
+
+def test_random_variant_is_refused_with_a_pointer_to_evaluate(tmp_path, capsys):
+    assert train.main([*TINY, "--variant", "random", "--out", str(tmp_path / "r")]) == 2
+    assert "--agent random" in capsys.readouterr().err
+
+
+def test_checkpoint_resume_continues_and_keeps_best(tmp_path):
+    out = tmp_path / "run"
+    base = [*TINY, "--variant", "vtnet", "--out", str(out)]
+    assert train.main([*base, "--total-steps", "32", "--eval-every", "2", "--eval-episodes", "2",
+                       "--eval-max-steps", "5"]) == 0  # fmt: skip
+    assert (out / "best.pt").exists()
+    # The file loads with weights_only=True (plain config, RNG states as tensors).
+    raw = torch.load(out / "last.pt", weights_only=True)
+    assert isinstance(raw["train_config"], dict) and isinstance(raw["rng"]["torch"], torch.Tensor)
+    assert raw["optimizer"]["state"]  # the optimiser state travels too
+    assert train.main([*base, "--resume", "--total-steps", "64"]) == 0
+    steps = [int(r["step"]) for r in _log_rows(out) if r["policy_loss"]]
+    assert steps == [16, 32, 48, 64]
+    doc = ckpt.load(out / "last.pt")
+    assert doc["step"] == 64 and doc["update"] == 4
+    # Resume restores the RNG: two resumes from the same checkpoint take the same first update.
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        d.mkdir()
+        shutil.copy(out / "last.pt", d / "last.pt")
+        assert train.main([*base[:-1], str(d), "--resume", "--total-steps", "80"]) == 0
+    wa, wb = ckpt.load(a / "last.pt")["model"], ckpt.load(b / "last.pt")["model"]
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+
+
+def test_resume_with_another_variant_or_model_is_a_clear_error(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train.main([*TINY, "--variant", "savn", "--out", str(out), "--total-steps", "16"]) == 0
+    assert train.main([*TINY, "--variant", "crest", "--out", str(out), "--resume"]) == 2
+    assert "different variant" in capsys.readouterr().err
+    assert train.main([*TINY, "--variant", "savn", "--out", str(out), "--resume",
+                       "--model", "lstm_hidden=64"]) == 2  # fmt: skip
+    assert "different model" in capsys.readouterr().err
+    assert train.main([*TINY, "--out", str(tmp_path / "none"), "--resume"]) == 2
+    assert "not found" in capsys.readouterr().err
+
+
+def test_corrupt_foreign_and_mismatched_checkpoints_raise_clear_errors(tmp_path):
+    out = tmp_path / "run"
+    assert train.main([*TINY, "--variant", "savn", "--out", str(out), "--total-steps", "16"]) == 0
+    good = (out / "last.pt").read_bytes()
+    (tmp_path / "garbage.pt").write_bytes(b"not a checkpoint at all")
+    with pytest.raises(ckpt.CheckpointError, match="corrupt"):
+        ckpt.load(tmp_path / "garbage.pt")
+    (tmp_path / "cut.pt").write_bytes(good[: len(good) // 2])
+    with pytest.raises(ckpt.CheckpointError, match="corrupt"):
+        ckpt.load(tmp_path / "cut.pt")
+    torch.save({"state_dict": {}}, tmp_path / "foreign.pt")
+    with pytest.raises(ckpt.CheckpointError, match="not an mjnav CResT checkpoint"):
+        ckpt.load(tmp_path / "foreign.pt")
+    doc = ckpt.load(out / "last.pt")
+    from gymnasium import spaces
+
+    from agents.crest.agent import policy_space
+
+    doc["model_config"] = {**doc["model_config"], "lstm_hidden": 48}
+    with pytest.raises(ckpt.CheckpointError, match="do not match"):
+        ckpt.build_from_checkpoint(doc, policy_space(doc), spaces.Discrete(6))
+    doc["model_config"] = {**doc["model_config"], "no_such_field": 1}
+    with pytest.raises(ckpt.CheckpointError, match="does not fit"):
+        ckpt.build_from_checkpoint(doc, policy_space(doc), spaces.Discrete(6))
+    # A failed write never replaces the previous file.
+    with pytest.raises(Exception, match="pickle"):
+        ckpt.save(out / "last.pt", {"bad": lambda: None})
+    assert (out / "last.pt").read_bytes() == good
+    assert not [p for p in out.iterdir() if p.suffix == ".tmp"]
+
+
+def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path, monkeypatch):
+    calls = {"n": 0}
+    real = train.update
+
+    def interrupted(*a, **k):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise KeyboardInterrupt
+        return real(*a, **k)
+
+    monkeypatch.setattr(train, "update", interrupted)
+    out = tmp_path / "run"
+    code = train.main([*TINY, "--variant", "savn", "--out", str(out), "--total-steps", "1000",
+                       "--checkpoint-every", "100"])  # fmt: skip
+    assert code == 130
+    assert ckpt.load(out / "last.pt")["step"] == 16  # the finished update, not the half one
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_torchrun_two_processes_train_data_parallel(tmp_path):
+    torchrun = Path(sys.executable).with_name("torchrun")
+    if not torchrun.exists():
+        pytest.skip("torchrun not installed next to the interpreter")
+    out = tmp_path / "ddp"
+    env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
+    cmd = [str(torchrun), "--nnodes", "1", "--nproc-per-node", "2", "--master-addr", "127.0.0.1",
+           "--master-port", str(_free_port()), "-m", "agents.crest.train", *TINY,
+           "--num-envs", "1", "--variant", "savn", "--out", str(out), "--total-steps", "48"]  # fmt: skip
+    res = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stderr[-3000:]
+    doc = ckpt.load(out / "last.pt")
+    assert doc["world_size"] == 2
+    # 2 ranks x 1 env x 8 steps per update: 16 steps per update over all ranks.
+    assert doc["step"] == 48 and doc["update"] == 3
+    assert [int(r["step"]) for r in _log_rows(out)] == [16, 32, 48]
