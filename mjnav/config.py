@@ -87,6 +87,10 @@ class ObjectNavConfig:
     False the key holds -1 and resets are cheaper."""
     scene_cache_size: int = 4
     """How many compiled scenes (each with its own GL context) an env keeps alive."""
+    obs_cache_size: int = 0
+    """Rendered observations kept per env in an LRU keyed by the exact (scene, pose); 0 turns it
+    off. Observations are a pure function of scene and pose, so outputs are identical with and
+    without it; each entry costs about 3*H*W bytes per RGB image (150 kB at 224 px)."""
     _names: tuple[str, ...] = field(default=(), repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -109,6 +113,8 @@ class ObjectNavConfig:
             raise ValueError(
                 f"scene_cache_size must be a positive int, got {self.scene_cache_size!r}"
             )
+        if not isinstance(self.obs_cache_size, int) or self.obs_cache_size < 0:
+            raise ValueError(f"obs_cache_size must be an int >= 0, got {self.obs_cache_size!r}")
         scenes = self.scenes if isinstance(self.scenes, str) else tuple(self.scenes)
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "_names", resolve_scenes(scenes))

@@ -95,6 +95,7 @@ class ObjectNavEnv(gym.Env):
         self.action_space = spaces.Discrete(len(Action))
         self._worlds: OrderedDict[str, _World] = OrderedDict()
         self._world: _World | None = None
+        self._obs_cache: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
         self._lp: LatticePose | None = None
         self._target = 0
         self._steps = 0
@@ -210,10 +211,9 @@ class ObjectNavEnv(gym.Env):
         terminated = False
         ok = True
         if a == Action.MOVE_AHEAD:
-            nxt = lp.moved()
-            ok = world.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
+            ok = world.nav.can_move(lp)
             if ok:
-                self._lp = nxt
+                self._lp = lp.moved()
         elif a in (Action.ROTATE_LEFT, Action.ROTATE_RIGHT):
             self._lp = lp.turned(1 if a == Action.ROTATE_LEFT else -1)
         elif a in (Action.LOOK_UP, Action.LOOK_DOWN):
@@ -252,6 +252,24 @@ class ObjectNavEnv(gym.Env):
     def _observe(self) -> dict[str, np.ndarray | int]:
         world, lp = self._world, self._lp
         assert world is not None and lp is not None
+        if not self.config.obs_cache_size:
+            return self._render_obs(world, lp)
+        key = (world.scene.name, lp.key())
+        images = self._obs_cache.get(key)
+        if images is None:
+            images = {k: v for k, v in self._render_obs(world, lp).items() if k != "target"}
+            self._obs_cache[key] = images
+            if len(self._obs_cache) > self.config.obs_cache_size:
+                self._obs_cache.popitem(last=False)
+        else:
+            self._obs_cache.move_to_end(key)
+        # Fresh arrays every step: a caller may keep or modify what it was given.
+        obs: dict[str, Any] = {k: v.copy() for k, v in images.items()}
+        if "target" in self.config.observations:
+            obs["target"] = self._target
+        return {k: obs[k] for k in self.config.observations}
+
+    def _render_obs(self, world: _World, lp: LatticePose) -> dict[str, Any]:
         keys = self.config.observations
         world.sim.set_pose(lp.pose())
         need_inst = "segmentation" in keys or "detections" in keys
@@ -291,7 +309,8 @@ class ObjectNavEnv(gym.Env):
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle the settings and the episode, not the compiled scenes (rebuilt on load)."""
-        state = {k: v for k, v in self.__dict__.items() if k not in ("_worlds", "_world")}
+        skip = ("_worlds", "_world", "_obs_cache")
+        state = {k: v for k, v in self.__dict__.items() if k not in skip}
         state["_world_name"] = self._world.scene.name if self._world is not None else None
         return state
 
@@ -299,6 +318,7 @@ class ObjectNavEnv(gym.Env):
         name = state.pop("_world_name")
         self.__dict__.update(state)
         self._worlds = OrderedDict()
+        self._obs_cache = OrderedDict()
         self._world = self._get_world(name) if name is not None else None
 
     @property

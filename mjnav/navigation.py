@@ -60,6 +60,13 @@ class LatticePose:
     def y(self) -> float:
         return self.y0 + STEP * (self.c + self.d * _S)
 
+    def key(self) -> tuple:
+        """A hashable key equal for equal poses, whatever the origin they were reached from."""
+        ix, iy = self.x0 / STEP, self.y0 / STEP
+        if ix.is_integer() and iy.is_integer():  # lattice origin: fold it into the integers
+            return (int(ix) + self.a, self.b, int(iy) + self.c, self.d, self.yaw, self.pitch)
+        return (self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, self.pitch)
+
     def pose(self) -> Pose:
         return Pose(self.x, self.y, float(self.yaw * YAW_STEP), float(self.pitch * PITCH_STEP))
 
@@ -102,6 +109,7 @@ class NavMesh:
         self._fields: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._visible_cache: dict[tuple, bool] = {}
         self._points: dict[int, np.ndarray] = {}
+        self._move_cache: dict[tuple, bool] = {}
         w, d = sim.scene.layout.size
         self.nx, self.ny = math.ceil(w / resolution), math.ceil(d / resolution)
         xs = (np.arange(self.nx) + 0.5) * resolution
@@ -156,9 +164,21 @@ class NavMesh:
 
     # ------------------------------------------------------------------------- visibility
 
+    def can_move(self, lp: LatticePose) -> bool:
+        """Whether MOVE_AHEAD from `lp` succeeds (memoised per exact position and heading)."""
+        key = lp.key()[:-1]
+        ok = self._move_cache.get(key)
+        if ok is None:
+            nxt = lp.moved()
+            ok = self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
+            if len(self._move_cache) > 500_000:
+                self._move_cache.clear()
+            self._move_cache[key] = ok
+        return ok
+
     def visible(self, lp: LatticePose, category: int) -> bool:
         """Whether an instance of `category` is visible from `lp` (memoised per exact pose)."""
-        key = (lp.x0, lp.y0, lp.a, lp.b, lp.c, lp.d, lp.yaw, lp.pitch, category)
+        key = (*lp.key(), category)
         hit = self._visible_cache.get(key)
         if hit is None:
             hit = bool(self.sim.visible_instances(lp.pose(), category=category))
@@ -321,7 +341,7 @@ class NavMesh:
                 ng = g + 1
                 if ng >= best_g.get(nkey, math.inf):
                     continue
-                if action == MOVE_AHEAD and not self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y):
+                if action == MOVE_AHEAD and not self.can_move(lp):
                     continue
                 best_g[nkey] = ng
                 parent[nkey] = (key, action)

@@ -71,11 +71,10 @@ class Pose:
 def camera_frame(yaw_deg: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Forward, right and up unit vectors of the camera for a heading and a horizon angle."""
     yaw, pitch = math.radians(yaw_deg), math.radians(pitch_deg)
-    fwd = np.array(
-        [math.cos(pitch) * math.cos(yaw), math.cos(pitch) * math.sin(yaw), -math.sin(pitch)]
-    )
-    right = np.array([math.sin(yaw), -math.cos(yaw), 0.0])
-    up = np.cross(right, fwd)
+    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
+    fwd = np.array([cp * cy, cp * sy, -sp])
+    right = np.array([sy, -cy, 0.0])
+    up = np.array([cy * sp, sy * sp, cp])  # right x fwd, written out (np.cross costs ~60 us)
     return fwd, right, up
 
 
@@ -193,15 +192,23 @@ class Simulator:
 
     def is_free(self, x: float, y: float) -> bool:
         """Whether the agent's disc fits at (x, y) inside the room without touching anything."""
-        if not self.scene.layout.inside(x, y):
-            return False
-        p = np.array([x, y])
-        return bool(_segment_box_distance(p, p, self.obstacles).min() >= AGENT_RADIUS)
+        return self.scene.layout.inside(x, y) and self.path_free(x, y, x, y)
 
     def path_free(self, x0: float, y0: float, x1: float, y1: float) -> bool:
         """Whether the disc can slide in a straight line from (x0, y0) to (x1, y1)."""
-        d = _segment_box_distance(np.array([x0, y0]), np.array([x1, y1]), self.obstacles)
-        return bool(d.min() >= AGENT_RADIUS)
+        r = AGENT_RADIUS
+        b = self.obstacles
+        # Only boxes within reach of the segment's bounding box can touch the disc.
+        near = (
+            (b[:, 0] < max(x0, x1) + r)
+            & (b[:, 2] > min(x0, x1) - r)
+            & (b[:, 1] < max(y0, y1) + r)
+            & (b[:, 3] > min(y0, y1) - r)
+        )
+        if not near.any():
+            return True
+        d = _segment_box_distance(np.array([x0, y0]), np.array([x1, y1]), b[near])
+        return bool(d.min() >= r)
 
     def grid_points(self) -> np.ndarray:
         """All 0.25 m lattice points strictly inside the room's bounding box, as (N, 2)."""

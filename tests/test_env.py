@@ -327,3 +327,21 @@ def test_fork_after_rendering_fails_clearly():
         envs.reset(seed=0)
     envs.close(terminate=True)
     env.close()
+
+
+def test_observation_cache_gives_identical_outputs():
+    actions = [int(a) for a in np.random.default_rng(2).integers(0, 5, size=40)]
+    kw = {"observations": ("rgb", "target", "depth", "segmentation", "detections")}
+    plain = run_actions(make(**kw), 11, actions * 2)
+    cached_env = make(**kw, obs_cache_size=64)
+    cached = run_actions(cached_env, 11, actions * 2)
+    assert len(cached_env.unwrapped._obs_cache) > 0
+    for a, b in zip(plain, cached, strict=True):
+        for key in a[0]:
+            np.testing.assert_array_equal(a[0][key], b[0][key])
+        assert a[1] == b[1]
+    # Hits return fresh arrays too.
+    for prev, nxt in itertools.pairwise(cached):
+        assert not np.shares_memory(prev[0]["rgb"], nxt[0]["rgb"])
+    with pytest.raises(ValueError, match="obs_cache_size"):
+        make(obs_cache_size=-1)

@@ -1,4 +1,4 @@
-"""Tests of agents.crest.evaluate and agents.crest.agent: episode lists, the JSON report, load_agent."""
+"""Tests of agents.crest.evaluate and agents.crest.agent: episode lists, JSON report, load_agent."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import pytest
 
 pytest.importorskip("torch")
 
-import mjnav  # noqa: E402, F401 - registers the env
-from agents.crest import evaluate, train  # noqa: E402
-from agents.crest.agent import load_agent  # noqa: E402
+import mjnav  # noqa: F401 - registers the env
+from agents.crest import evaluate, train
+from agents.crest.agent import load_agent
 
 KEYS = {"success", "spl", "success_l5", "spl_l5", "dts", "episodes", "per_kind"}
 
@@ -22,12 +22,42 @@ def tiny_checkpoint(tmp_path_factory):
     """A 2-update CResT run at 32 px on two scenes (in-process envs)."""
     out = tmp_path_factory.mktemp("ckpt") / "run"
     argv = [
-        "--preset", "quick", "--variant", "crest", "--out", str(out), "--render-size", "32",
-        "--num-envs", "1", "--minibatches", "1", "--rollout-steps", "8", "--epochs", "1",
-        "--total-steps", "16", "--scenes", "bathroom_07,bedroom_20", "--eval-every", "0",
-        "--record-every", "0", "--vectorization", "sync", "--quiet", "--max-episode-steps", "10",
-        "--model", "d_model=32", "--model", "nhead=2", "--model", "lstm_hidden=32",
-    ]  # fmt: skip
+        "--preset",
+        "quick",
+        "--variant",
+        "crest",
+        "--out",
+        str(out),
+        "--render-size",
+        "32",
+        "--num-envs",
+        "1",
+        "--minibatches",
+        "1",
+        "--rollout-steps",
+        "8",
+        "--epochs",
+        "1",
+        "--total-steps",
+        "16",
+        "--scenes",
+        "bathroom_07,bedroom_20",
+        "--eval-every",
+        "0",
+        "--record-every",
+        "0",
+        "--vectorization",
+        "sync",
+        "--quiet",
+        "--max-episode-steps",
+        "10",
+        "--model",
+        "d_model=32",
+        "--model",
+        "nhead=2",
+        "--model",
+        "lstm_hidden=32",
+    ]
     assert train.main(argv) == 0
     return out / "last.pt"
 
@@ -42,8 +72,15 @@ def test_spread_interleaves_kinds_in_list_order():
     eps = [_Ep("kitchen_21", i) for i in range(5)] + [_Ep("bathroom_21", i) for i in range(2)]
     eps += [_Ep("bedroom_22", i) for i in range(3)]
     got = [(e.scene.split("_")[0], e.i) for e in evaluate.spread(eps, 7)]
-    assert got == [("kitchen", 0), ("bathroom", 0), ("bedroom", 0), ("kitchen", 1),
-                   ("bathroom", 1), ("bedroom", 1), ("kitchen", 2)]  # fmt: skip
+    assert got == [
+        ("kitchen", 0),
+        ("bathroom", 0),
+        ("bedroom", 0),
+        ("kitchen", 1),
+        ("bathroom", 1),
+        ("bedroom", 1),
+        ("kitchen", 2),
+    ]
     assert evaluate.spread(eps, None) == eps and evaluate.spread(eps, 100) == eps
 
 
@@ -59,32 +96,75 @@ def test_train_split_sample_is_fixed_and_uses_the_training_scenes():
 
 def test_oracle_eval_succeeds_everywhere_and_writes_the_json(tmp_path, capsys):
     out = tmp_path / "oracle.json"
-    assert evaluate.main(["--agent", "oracle", "--split", "val", "--episodes", "4", "--json", str(out), "--quiet"]) == 0
+    assert (
+        evaluate.main(
+            [
+                "--agent",
+                "oracle",
+                "--split",
+                "val",
+                "--episodes",
+                "4",
+                "--json",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     table = capsys.readouterr().out
     assert "Success(L>=5)" in table and "oracle" in table
     doc = json.loads(out.read_text())
-    assert KEYS <= set(doc) and doc["episodes"] == 4
+    assert set(doc) >= KEYS and doc["episodes"] == 4
     assert doc["success"] == 1.0 and doc["spl"] == pytest.approx(1.0)
     assert len(doc["per_kind"]) == 4 and len(doc["records"]) == 4
 
 
 def test_random_eval_json_keys(tmp_path):
     out = tmp_path / "random.json"
-    assert evaluate.main(["--agent", "random", "--split", "val", "--episodes", "4", "--json", str(out), "--quiet"]) == 0
+    assert (
+        evaluate.main(
+            [
+                "--agent",
+                "random",
+                "--split",
+                "val",
+                "--episodes",
+                "4",
+                "--json",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     doc = json.loads(out.read_text())
-    assert KEYS <= set(doc) and doc["episodes"] == 4 and 0.0 <= doc["success"] <= 1.0
+    assert set(doc) >= KEYS and doc["episodes"] == 4 and 0.0 <= doc["success"] <= 1.0
 
 
 def test_checkpoint_eval_on_train_and_val(tiny_checkpoint, tmp_path):
     for split in ("train", "val"):
         out = tmp_path / f"{split}.json"
-        argv = ["--checkpoint", str(tiny_checkpoint), "--split", split, "--episodes", "3",
-                "--max-steps", "8", "--json", str(out), "--quiet"]  # fmt: skip
+        argv = [
+            "--checkpoint",
+            str(tiny_checkpoint),
+            "--split",
+            split,
+            "--episodes",
+            "3",
+            "--max-steps",
+            "8",
+            "--json",
+            str(out),
+            "--quiet",
+        ]
         assert evaluate.main(argv) == 0
         doc = json.loads(out.read_text())
-        assert KEYS <= set(doc) and doc["episodes"] == 3
+        assert set(doc) >= KEYS and doc["episodes"] == 3
         assert all(r["episode_length"] <= 8 for r in doc["records"])
-    train_scenes = {r["scene"] for r in json.loads((tmp_path / "train.json").read_text())["records"]}
+    train_scenes = {
+        r["scene"] for r in json.loads((tmp_path / "train.json").read_text())["records"]
+    }
     assert train_scenes <= {"bathroom_07", "bedroom_20"}
 
 
@@ -98,8 +178,13 @@ def test_eval_errors_are_clear(tmp_path, capsys):
 
 
 def test_load_agent_acts_greedily_and_resizes_images(tiny_checkpoint):
-    env = gym.make("mjnav/ObjectNav-v0", scenes="bathroom_07", render_size=48,
-                   observations=("rgb", "target", "detections", "depth"), max_episode_steps=6)  # fmt: skip
+    env = gym.make(
+        "mjnav/ObjectNav-v0",
+        scenes="bathroom_07",
+        render_size=48,
+        observations=("rgb", "target", "detections", "depth"),
+        max_episode_steps=6,
+    )
     try:
         agent = load_agent(tiny_checkpoint, env)
         runs = []
@@ -118,7 +203,9 @@ def test_load_agent_acts_greedily_and_resizes_images(tiny_checkpoint):
         assert runs[0] == runs[1]  # greedy and reset: the same episode twice
     finally:
         env.close()
-    small = gym.make("mjnav/ObjectNav-v0", scenes="bathroom_07", render_size=32, observations=("rgb", "target"))
+    small = gym.make(
+        "mjnav/ObjectNav-v0", scenes="bathroom_07", render_size=32, observations=("rgb", "target")
+    )
     try:
         with pytest.raises(ValueError, match="detections"):
             load_agent(tiny_checkpoint, small)

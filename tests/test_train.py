@@ -1,8 +1,9 @@
-"""Tests of agents.crest.train: presets and CLI, smoke runs of every variant, checkpoints, resume, torchrun."""
+"""Tests of agents.crest.train: presets, CLI, every variant, checkpoints, resume, torchrun."""
 
 from __future__ import annotations
 
 import csv
+import json
 import os
 import shutil
 import socket
@@ -22,13 +23,42 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: A tiny run: 32 px, 1-2 envs in-process, 8-step rollouts, a small network.
 TINY = [
-    "--preset", "quick", "--render-size", "32", "--num-envs", "2", "--minibatches", "1",
-    "--rollout-steps", "8", "--epochs", "1", "--max-episode-steps", "12",
-    "--scenes", "bathroom_07", "--eval-every", "0", "--record-every", "0",
-    "--checkpoint-every", "1", "--vectorization", "sync", "--quiet", "--torch-threads", "1",
-    "--model", "d_model=32", "--model", "nhead=2", "--model", "dim_feedforward=32",
-    "--model", "lstm_hidden=32",
-]  # fmt: skip
+    "--preset",
+    "quick",
+    "--render-size",
+    "32",
+    "--num-envs",
+    "2",
+    "--minibatches",
+    "1",
+    "--rollout-steps",
+    "8",
+    "--epochs",
+    "1",
+    "--max-episode-steps",
+    "12",
+    "--scenes",
+    "bathroom_07",
+    "--eval-every",
+    "0",
+    "--record-every",
+    "0",
+    "--checkpoint-every",
+    "1",
+    "--vectorization",
+    "sync",
+    "--quiet",
+    "--torch-threads",
+    "1",
+    "--model",
+    "d_model=32",
+    "--model",
+    "nhead=2",
+    "--model",
+    "dim_feedforward=32",
+    "--model",
+    "lstm_hidden=32",
+]
 
 
 def _log_rows(out: Path) -> list[dict[str, str]]:
@@ -43,9 +73,23 @@ def test_presets_are_frozen_and_the_cli_overrides_them():
     with pytest.raises(dataclasses_error()):
         presets.QUICK.num_envs = 3  # type: ignore[misc]
     args = train.build_parser().parse_args(
-        ["--out", "x", "--total-steps", "1e4", "--num-envs", "4", "--scenes", "kitchen_01,bedroom_20",
-         "--seed", "3", "--model", "num_layers=2", "--max-episode-steps", "none"]
-    )  # fmt: skip
+        [
+            "--out",
+            "x",
+            "--total-steps",
+            "1e4",
+            "--num-envs",
+            "4",
+            "--scenes",
+            "kitchen_01,bedroom_20",
+            "--seed",
+            "3",
+            "--model",
+            "num_layers=2",
+            "--max-episode-steps",
+            "none",
+        ]
+    )
     cfg = presets.resolve("quick", presets.overrides_from_args(args))
     assert cfg.total_steps == 10_000 and cfg.num_envs == 4 and cfg.seed == 3
     assert cfg.scenes == ("kitchen_01", "bedroom_20") and cfg.max_episode_steps is None
@@ -61,6 +105,16 @@ def dataclasses_error() -> type[Exception]:
     import dataclasses
 
     return dataclasses.FrozenInstanceError
+
+
+def test_paper_preset_is_the_papers_setting(capsys):
+    from agents.crest.factory import variant_config
+
+    mc = variant_config("crest", **presets.PAPER.model)
+    assert (mc.num_layers, mc.mask_threshold, mc.backbone) == (6, 0.1, "resnet18")
+    assert train.main(["--preset", "paper", "--out", "x", "--print-config", "--seed", "5"]) == 0
+    cfg = json.loads(capsys.readouterr().out)
+    assert cfg["render_size"] == 224 and cfg["scenes"] == "train" and cfg["seed"] == 5
 
 
 TRAINABLE = [v for v in VARIANTS if v != "random"]
@@ -89,8 +143,22 @@ def test_random_variant_is_refused_with_a_pointer_to_evaluate(tmp_path, capsys):
 def test_checkpoint_resume_continues_and_keeps_best(tmp_path):
     out = tmp_path / "run"
     base = [*TINY, "--variant", "vtnet", "--out", str(out)]
-    assert train.main([*base, "--total-steps", "32", "--eval-every", "2", "--eval-episodes", "2",
-                       "--eval-max-steps", "5"]) == 0  # fmt: skip
+    assert (
+        train.main(
+            [
+                *base,
+                "--total-steps",
+                "32",
+                "--eval-every",
+                "2",
+                "--eval-episodes",
+                "2",
+                "--eval-max-steps",
+                "5",
+            ]
+        )
+        == 0
+    )
     assert (out / "best.pt").exists()
     # The file loads with weights_only=True (plain config, RNG states as tensors).
     raw = torch.load(out / "last.pt", weights_only=True)
@@ -116,8 +184,12 @@ def test_resume_with_another_variant_or_model_is_a_clear_error(tmp_path, capsys)
     assert train.main([*TINY, "--variant", "savn", "--out", str(out), "--total-steps", "16"]) == 0
     assert train.main([*TINY, "--variant", "crest", "--out", str(out), "--resume"]) == 2
     assert "different variant" in capsys.readouterr().err
-    assert train.main([*TINY, "--variant", "savn", "--out", str(out), "--resume",
-                       "--model", "lstm_hidden=64"]) == 2  # fmt: skip
+    assert (
+        train.main(
+            [*TINY, "--variant", "savn", "--out", str(out), "--resume", "--model", "lstm_hidden=64"]
+        )
+        == 2
+    )
     assert "different model" in capsys.readouterr().err
     assert train.main([*TINY, "--out", str(tmp_path / "none"), "--resume"]) == 2
     assert "not found" in capsys.readouterr().err
@@ -166,8 +238,19 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path, monkeypatch):
 
     monkeypatch.setattr(train, "update", interrupted)
     out = tmp_path / "run"
-    code = train.main([*TINY, "--variant", "savn", "--out", str(out), "--total-steps", "1000",
-                       "--checkpoint-every", "100"])  # fmt: skip
+    code = train.main(
+        [
+            *TINY,
+            "--variant",
+            "savn",
+            "--out",
+            str(out),
+            "--total-steps",
+            "1000",
+            "--checkpoint-every",
+            "100",
+        ]
+    )
     assert code == 130
     assert ckpt.load(out / "last.pt")["step"] == 16  # the finished update, not the half one
 
@@ -184,9 +267,28 @@ def test_torchrun_two_processes_train_data_parallel(tmp_path):
         pytest.skip("torchrun not installed next to the interpreter")
     out = tmp_path / "ddp"
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
-    cmd = [str(torchrun), "--nnodes", "1", "--nproc-per-node", "2", "--master-addr", "127.0.0.1",
-           "--master-port", str(_free_port()), "-m", "agents.crest.train", *TINY,
-           "--num-envs", "1", "--variant", "savn", "--out", str(out), "--total-steps", "48"]  # fmt: skip
+    cmd = [
+        str(torchrun),
+        "--nnodes",
+        "1",
+        "--nproc-per-node",
+        "2",
+        "--master-addr",
+        "127.0.0.1",
+        "--master-port",
+        str(_free_port()),
+        "-m",
+        "agents.crest.train",
+        *TINY,
+        "--num-envs",
+        "1",
+        "--variant",
+        "savn",
+        "--out",
+        str(out),
+        "--total-steps",
+        "48",
+    ]
     res = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, timeout=240)
     assert res.returncode == 0, res.stderr[-3000:]
     doc = ckpt.load(out / "last.pt")

@@ -1,4 +1,4 @@
-"""A trained policy as a single-env agent (``reset()``, ``act(obs, info)``), greedy as VTNet evaluates."""
+"""A trained policy as a single-env agent (``reset()``, ``act(obs, info)``), greedy by default."""
 
 from __future__ import annotations
 
@@ -53,7 +53,11 @@ class CrestAgent:
                     f"create the env with observations including {key!r}"
                 )
             v = torch.as_tensor(np.asarray(obs[key]))[None]
-            if key == "rgb" and self.image_size is not None and tuple(v.shape[1:3]) != self.image_size:
+            if (
+                key == "rgb"
+                and self.image_size is not None
+                and tuple(v.shape[1:3]) != self.image_size
+            ):
                 v = F.interpolate(v.permute(0, 3, 1, 2).float(), size=self.image_size, mode="area")
                 v = v.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1)
             batch[key] = v

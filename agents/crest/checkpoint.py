@@ -49,7 +49,7 @@ def set_rng_state(state: dict[str, Any], np_rng: np.random.Generator) -> None:
 
 
 def save(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
-    """Write ``payload`` to ``path`` atomically: a temp file in the same folder, then ``os.replace``.
+    """Write ``payload`` to ``path`` atomically: a temp file next to it, then ``os.replace``.
 
     A crash mid-write leaves the previous checkpoint intact (never a truncated file).
     """

@@ -1,4 +1,4 @@
-"""``python -m agents.crest.evaluate``: greedy evaluation on a fixed episode list, in the paper's Table 1 layout.
+"""``python -m agents.crest.evaluate``: greedy evaluation on fixed episodes, paper Table 1 layout.
 
 Episode lists: ``val`` and ``test`` are mjnav's shipped lists (``mjnav.episodes.load``, 250 per
 scene kind); ``train`` is a fixed, seeded sample from the scenes the checkpoint was trained on
@@ -49,7 +49,9 @@ def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:
     return out
 
 
-def train_episodes(scenes: Sequence[str], *, per_kind: int = 250, seed: int = TRAIN_SAMPLE_SEED) -> list[Any]:
+def train_episodes(
+    scenes: Sequence[str], *, per_kind: int = 250, seed: int = TRAIN_SAMPLE_SEED
+) -> list[Any]:
     """A fixed sample of episodes in the given (training) scenes: ``per_kind`` per scene kind.
 
     Episode ``i`` of a scene is ``env.reset(seed=hash(seed, scene, i))``, so the list depends only
@@ -86,7 +88,9 @@ def train_episodes(scenes: Sequence[str], *, per_kind: int = 250, seed: int = TR
     return out
 
 
-def episode_list(split: str, n: int | None = None, *, train_scenes: Sequence[str] | None = None) -> list[Any]:
+def episode_list(
+    split: str, n: int | None = None, *, train_scenes: Sequence[str] | None = None
+) -> list[Any]:
     """The fixed episodes of ``split`` (first ``n`` spread across kinds).
 
     Raises:
@@ -96,10 +100,14 @@ def episode_list(split: str, n: int | None = None, *, train_scenes: Sequence[str
 
     if split == "train":
         if not train_scenes:
-            raise ValueError("split 'train' needs the training scenes (from the checkpoint or --scenes)")
+            raise ValueError(
+                "split 'train' needs the training scenes (from the checkpoint or --scenes)"
+            )
         from mjnav.config import resolve_scenes
 
-        names = resolve_scenes(list(train_scenes) if not isinstance(train_scenes, str) else train_scenes)
+        names = resolve_scenes(
+            list(train_scenes) if not isinstance(train_scenes, str) else train_scenes
+        )
         kinds = {_kind(s) for s in names}
         per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
         return spread(train_episodes(names, per_kind=min(per_kind, 250)), n)
@@ -195,25 +203,44 @@ def build_parser() -> argparse.ArgumentParser:
         "episode list; prints the paper's Table 1 layout overall and per scene kind.",
     )
     p.add_argument("--checkpoint", help="a last.pt / best.pt from agents.crest.train")
-    p.add_argument("--agent", choices=["checkpoint", "random", "oracle"], default=None,
-                   help="checkpoint (default when --checkpoint is given), random or oracle")
+    p.add_argument(
+        "--agent",
+        choices=["checkpoint", "random", "oracle"],
+        default=None,
+        help="checkpoint (default when --checkpoint is given), random or oracle",
+    )
     p.add_argument("--split", choices=["train", "val", "test"], default="val")
-    p.add_argument("--episodes", type=int, default=None,
-                   help="first N episodes of the list, spread across kinds (default: all)")
-    p.add_argument("--scenes", default=None,
-                   help="training scenes for --split train without a checkpoint (split or names)")
-    p.add_argument("--max-steps", type=int, default=None,
-                   help="step limit per episode (default: the env's, 100 / 200 in living rooms)")
-    p.add_argument("--size", type=int, default=None, help="render size for random/oracle (default 64)")
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="first N episodes of the list, spread across kinds (default: all)",
+    )
+    p.add_argument(
+        "--scenes",
+        default=None,
+        help="training scenes for --split train without a checkpoint (split or names)",
+    )
+    p.add_argument(
+        "--max-steps",
+        type=int,
+        default=None,
+        help="step limit per episode (default: the env's, 100 / 200 in living rooms)",
+    )
+    p.add_argument(
+        "--size", type=int, default=None, help="render size for random/oracle (default 64)"
+    )
     p.add_argument("--seed", type=int, default=0, help="seed of the random agent")
-    p.add_argument("--json", dest="json_out", default=None, help="write the summary (and records) here")
+    p.add_argument(
+        "--json", dest="json_out", default=None, help="write the summary (and records) here"
+    )
     p.add_argument("--name", default=None, help="row name in the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the exit status."""
+    """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the status."""
     args = build_parser().parse_args(argv)
     agent_kind = args.agent or ("checkpoint" if args.checkpoint else None)
     if agent_kind is None:
@@ -226,9 +253,8 @@ def main(argv: list[str] | None = None) -> int:
         print("error: --episodes must be >= 1", file=sys.stderr)
         return 2
 
-    from mjnav.metrics import format_table, summarize_by_kind
-
     from agents.crest import checkpoint as ckpt
+    from mjnav.metrics import format_table, summarize_by_kind
 
     doc = None
     if agent_kind == "checkpoint":
@@ -306,15 +332,20 @@ def main(argv: list[str] | None = None) -> int:
         path = Path(args.json_out)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(out, indent=1, default=_json_default) + "\n")
+        tmp.write_text(json.dumps(_finite(out), indent=1, default=str) + "\n")
         os.replace(tmp, path)
     return 0
 
 
-def _json_default(v: Any) -> Any:
-    if isinstance(v, float) and math.isnan(v):
+def _finite(v: Any) -> Any:
+    """NaN (e.g. SPL of an empty L>=5 subset) as null: strict JSON has no NaN."""
+    if isinstance(v, float) and not math.isfinite(v):
         return None
-    return str(v)
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_finite(x) for x in v]
+    return v
 
 
 if __name__ == "__main__":

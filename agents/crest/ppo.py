@@ -137,7 +137,8 @@ def update(
     adv = (adv - adv.mean()) / (adv.std() + 1e-8)
     per_mb = storage.B // settings.minibatches
     stats: dict[str, list[float]] = {
-        k: [] for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "grad_norm")
+        k: []
+        for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "grad_norm")
     }
     for _ in range(settings.epochs):
         perm = torch.randperm(storage.B, generator=generator)

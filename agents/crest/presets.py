@@ -1,4 +1,4 @@
-"""Training presets as frozen dataclasses (``quick`` for a 2-core CPU, ``paper`` for GPUs) and the CLI derived from them."""
+"""Training presets as frozen dataclasses (``quick``: 2-core CPU, ``paper``: GPUs) and their CLI."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ QUICK_MODEL: dict[str, Any] = {
 }
 
 
-def _f(default: Any, help: str) -> Any:  # noqa: A002 - the argparse name
+def _f(default: Any, help: str) -> Any:
     """A dataclass field with its help text (the CLI is built from these)."""
     if isinstance(default, dict | list):
         return field(default_factory=lambda: type(default)(default), metadata={"help": help})
@@ -46,10 +46,15 @@ class TrainConfig:
     """
 
     variant: str = _f("crest", f"model variant, one of {list(VARIANTS)}")
-    model: dict[str, Any] = _f({}, "CrestConfig overrides (CLI: --model KEY=VALUE, repeatable)")
+    model: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": "CrestConfig overrides (CLI: --model KEY=VALUE, repeatable)"},
+    )
     scenes: str | tuple[str, ...] = _f("train", "training scenes: a split or comma-separated names")
     render_size: int = _f(224, "egocentric image side in pixels")
-    max_episode_steps: int | None = _f(None, "step limit per episode (None: 100, 200 in living rooms)")
+    max_episode_steps: int | None = _f(
+        None, "step limit per episode (None: 100, 200 in living rooms)"
+    )
     num_envs: int = _f(8, "env processes per rank (gymnasium AsyncVectorEnv)")
     vectorization: str = _f("async", "async (one process per env) or sync (in-process, for tests)")
     rollout_steps: int = _f(128, "steps per env per rollout (PPO horizon T)")
@@ -89,7 +94,14 @@ class TrainConfig:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "model", dict(self.model))
-        for name in ("render_size", "num_envs", "rollout_steps", "epochs", "minibatches", "log_every"):
+        for name in (
+            "render_size",
+            "num_envs",
+            "rollout_steps",
+            "epochs",
+            "minibatches",
+            "log_every",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
@@ -103,11 +115,15 @@ class TrainConfig:
                 raise ValueError(f"{name} must be a positive int or None, got {v!r}")
         if self.num_envs % self.minibatches:
             raise ValueError(
-                f"num_envs ({self.num_envs}) must be divisible by minibatches ({self.minibatches}): "
+                f"num_envs ({self.num_envs}) must be divisible by minibatches "
+                f"({self.minibatches}): "
                 "recurrent PPO splits minibatches over whole env sequences"
             )
         if not 0.0 < self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
-            raise ValueError(f"gamma must be in (0, 1] and gae_lambda in [0, 1], got {self.gamma}, {self.gae_lambda}")
+            raise ValueError(
+                "gamma must be in (0, 1] and gae_lambda in [0, 1], "
+                f"got {self.gamma}, {self.gae_lambda}"
+            )
         if self.lr <= 0 or self.clip <= 0:
             raise ValueError(f"lr and clip must be positive, got {self.lr}, {self.clip}")
         if self.vectorization not in ("async", "sync"):
@@ -192,7 +208,7 @@ def _converter(tp: Any) -> Any:
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
-    """One ``--field-name`` option per ``TrainConfig`` field; absent ones keep the preset's value."""
+    """One ``--field-name`` option per ``TrainConfig`` field; absent ones keep the preset's."""
     hints = typing.get_type_hints(TrainConfig)
     group = parser.add_argument_group("overrides (default: the preset's value)")
     for f in dataclasses.fields(TrainConfig):
@@ -200,7 +216,11 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
         help_text = f.metadata.get("help", "")
         if f.name == "model":
             group.add_argument(
-                flag, action="append", metavar="KEY=VALUE", default=argparse.SUPPRESS, help=help_text
+                flag,
+                action="append",
+                metavar="KEY=VALUE",
+                default=argparse.SUPPRESS,
+                help=help_text,
             )
             continue
         group.add_argument(
@@ -208,7 +228,8 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
             type=_converter(hints[f.name]),
             default=argparse.SUPPRESS,  # absent != an explicit "none"
             metavar=f.name.upper(),
-            help=f"{help_text} (paper: {getattr(PAPER, f.name)!r}, quick: {getattr(QUICK, f.name)!r})",
+            help=f"{help_text} (paper: {getattr(PAPER, f.name)!r}, "
+            f"quick: {getattr(QUICK, f.name)!r})",
         )
 
 

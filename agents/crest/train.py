@@ -1,4 +1,4 @@
-"""``python -m agents.crest.train``: one-stage RL of CResT and its baselines with recurrent PPO, data-parallel under torchrun.
+"""``python -m agents.crest.train``: one-stage recurrent-PPO training, data-parallel under torchrun.
 
 One process (rank) runs ``num_envs`` env processes (gymnasium ``AsyncVectorEnv``), collects a
 rollout of ``rollout_steps`` with the current policy, and runs PPO epochs on it; with
@@ -42,10 +42,24 @@ from agents.crest.presets import TrainConfig
 OBSERVATIONS: tuple[str, ...] = ("rgb", "target", "detections")
 
 CSV_FIELDS: tuple[str, ...] = (
-    "step", "update", "episodes", "time_s", "steps_per_s", "reward", "success", "episode_length",
-    "policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "grad_norm",
-    "val_success", "val_spl", "val_dts",
-)  # fmt: skip
+    "step",
+    "update",
+    "episodes",
+    "time_s",
+    "steps_per_s",
+    "reward",
+    "success",
+    "episode_length",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clip_frac",
+    "grad_norm",
+    "val_success",
+    "val_spl",
+    "val_dts",
+)
 
 
 def _make_env(
@@ -127,12 +141,25 @@ def build_parser() -> argparse.ArgumentParser:
         description="Train a CResT variant with recurrent PPO on mjnav (one stage, from scratch). "
         "Run under `torchrun --nproc-per-node N` for data-parallel training.",
     )
-    p.add_argument("--preset", default="quick", choices=list(presets.PRESETS),
-                   help="quick (2-core CPU, ~20 min) or paper (Sec. 4.1, GPUs); default quick")
+    p.add_argument(
+        "--preset",
+        default="quick",
+        choices=list(presets.PRESETS),
+        help="quick (2-core CPU, ~20 min) or paper (Sec. 4.1, GPUs); default quick",
+    )
     p.add_argument("--out", required=True, help="run folder (checkpoints, logs, train.rrd)")
-    p.add_argument("--resume", nargs="?", const="", default=None, metavar="CKPT",
-                   help="continue from CKPT (default OUT/last.pt); the config comes from it")
+    p.add_argument(
+        "--resume",
+        nargs="?",
+        const="",
+        default=None,
+        metavar="CKPT",
+        help="continue from CKPT (default OUT/last.pt); the config comes from it",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--print-config", action="store_true", help="print the resolved config as JSON and exit"
+    )
     presets.add_config_arguments(p)
     return p
 
@@ -147,7 +174,9 @@ def _resolve_config(args: argparse.Namespace) -> tuple[TrainConfig, dict[str, An
     try:
         saved = TrainConfig.from_dict(doc["train_config"])
     except (TypeError, ValueError) as err:
-        raise ckpt.CheckpointError(f"checkpoint {path} has a train config this code cannot use: {err}") from err
+        raise ckpt.CheckpointError(
+            f"checkpoint {path} has a train config this code cannot use: {err}"
+        ) from err
     if "model" in overrides:
         overrides["model"] = {**saved.model, **overrides["model"]}
     cfg = dataclasses.replace(saved, **overrides)
@@ -173,7 +202,9 @@ def _device(cfg: TrainConfig, d: _DistInfo) -> torch.device:
 class _Logs:
     """Rank 0's outputs: CSV + JSONL (always), TensorBoard and Rerun when installed."""
 
-    def __init__(self, out: Path, cfg: TrainConfig, resumed_update: int, quiet_notes: list[str]) -> None:
+    def __init__(
+        self, out: Path, cfg: TrainConfig, resumed_update: int, quiet_notes: list[str]
+    ) -> None:
         self.out = out
         new = not (out / "log.csv").exists()
         self.csv_file = open(out / "log.csv", "a", newline="")  # noqa: SIM115 - closed in close()
@@ -203,7 +234,9 @@ class _Logs:
         self.jsonl.write(json.dumps({k: v for k, v in row.items() if v is not None}) + "\n")
         self.jsonl.flush()
         step = int(row["step"])
-        values = {k: float(v) for k, v in row.items() if k not in ("step", "update") and v is not None}
+        values = {
+            k: float(v) for k, v in row.items() if k not in ("step", "update") and v is not None
+        }
         if self.tb is not None:
             for k, v in values.items():
                 self.tb.add_scalar(f"train/{k}", v, step)
@@ -222,7 +255,9 @@ class _Logs:
 class Trainer:
     """One rank's training loop (build with a resolved config; ``run()`` returns the exit code)."""
 
-    def __init__(self, cfg: TrainConfig, out: Path, doc: dict[str, Any] | None, *, quiet: bool = False) -> None:
+    def __init__(
+        self, cfg: TrainConfig, out: Path, doc: dict[str, Any] | None, *, quiet: bool = False
+    ) -> None:
         from mjnav.config import resolve_scenes
 
         self.cfg, self.out, self.quiet = cfg, out, quiet
@@ -233,8 +268,10 @@ class Trainer:
         if cfg.torch_threads:
             torch.set_num_threads(cfg.torch_threads)
         if cfg.variant == "random":
-            raise ValueError("the random variant has nothing to train; evaluate it with "
-                             "python -m agents.crest.evaluate --agent random")
+            raise ValueError(
+                "the random variant has nothing to train; evaluate it with "
+                "python -m agents.crest.evaluate --agent random"
+            )
         self.scene_names = resolve_scenes(cfg.scenes)
         rank_seed = cfg.seed + 1000 * self.d.rank
         torch.manual_seed(rank_seed)
@@ -244,7 +281,10 @@ class Trainer:
         self.envs = make_vec_env(cfg, self.scene_names)
         try:
             self.policy = make_policy(
-                cfg.variant, self.envs.single_observation_space, self.envs.single_action_space, **cfg.model
+                cfg.variant,
+                self.envs.single_observation_space,
+                self.envs.single_action_space,
+                **cfg.model,
             ).to(self.device)
         except BaseException:
             self.envs.close()
@@ -256,11 +296,18 @@ class Trainer:
         if doc is not None:
             self._restore(doc)
         self.ppo = PPOSettings(
-            clip=cfg.clip, epochs=cfg.epochs, minibatches=cfg.minibatches, value_coef=cfg.value_coef,
-            entropy_coef=cfg.entropy_coef, max_grad_norm=cfg.max_grad_norm,
-        )  # fmt: skip
+            clip=cfg.clip,
+            epochs=cfg.epochs,
+            minibatches=cfg.minibatches,
+            value_coef=cfg.value_coef,
+            entropy_coef=cfg.entropy_coef,
+            max_grad_norm=cfg.max_grad_norm,
+        )
         shapes = {
-            k: (tuple(s.shape), torch.uint8 if k == "rgb" else torch.int64 if k == "target" else torch.float32)
+            k: (
+                tuple(s.shape),
+                torch.uint8 if k == "rgb" else torch.int64 if k == "target" else torch.float32,
+            )
             for k, s in self.envs.single_observation_space.spaces.items()
         }
         self.storage = RolloutStorage(shapes, cfg.rollout_steps, cfg.num_envs, self.device)
@@ -276,9 +323,14 @@ class Trainer:
             self.optimizer.load_state_dict(doc["optimizer"])
         except (RuntimeError, ValueError, KeyError) as err:
             raise ckpt.CheckpointError(
-                f"checkpoint does not match the {self.cfg.variant!r} network: {str(err).splitlines()[0]}"
+                f"checkpoint does not match the {self.cfg.variant!r} network: "
+                f"{str(err).splitlines()[0]}"
             ) from err
-        self.step, self.update_idx, self.episodes = int(doc["step"]), int(doc["update"]), int(doc["episodes"])
+        self.step, self.update_idx, self.episodes = (
+            int(doc["step"]),
+            int(doc["update"]),
+            int(doc["episodes"]),
+        )
         self.best_val = dict(doc.get("best_val", self.best_val))
         self.elapsed0 = float(doc.get("elapsed_s", 0.0))
         if self.is_main and "rng" in doc:
@@ -288,7 +340,10 @@ class Trainer:
 
     def payload(self, elapsed: float) -> dict[str, Any]:
         """Everything ``--resume`` needs: config, weights, optimiser, counters and RNG states."""
-        model_cfg = {k: list(v) if isinstance(v, tuple) else v for k, v in config_dict(self.policy.config).items()}
+        model_cfg = {
+            k: list(v) if isinstance(v, tuple) else v
+            for k, v in config_dict(self.policy.config).items()
+        }
         return {
             "variant": self.cfg.variant,
             "model_config": model_cfg,
@@ -318,15 +373,16 @@ class Trainer:
         if self._eval_env is None:
             from agents.crest.evaluate import make_eval_env
 
-            self._eval_env = make_eval_env(OBSERVATIONS, self.cfg.render_size, self.cfg.eval_max_steps)
+            self._eval_env = make_eval_env(
+                OBSERVATIONS, self.cfg.render_size, self.cfg.eval_max_steps
+            )
         return self._eval_env
 
     def validate(self) -> dict[str, float]:
         """Greedy SR/SPL/DTS on the first ``eval_episodes`` of the val list (spread over kinds)."""
-        from mjnav.metrics import summarize
-
         from agents.crest.agent import CrestAgent
         from agents.crest.evaluate import episode_list, run_episodes
+        from mjnav.metrics import summarize
 
         if self._val_episodes is None:
             self._val_episodes = episode_list("val", self.cfg.eval_episodes)
@@ -344,7 +400,9 @@ class Trainer:
         agent = CrestAgent(self.policy, image_size=(self.cfg.render_size,) * 2)
         env = self._eval_env_get()
         scene = self.scene_names[self.update_idx % len(self.scene_names)]
-        logs.rr.record_episode(env, agent, step=self.step, seed=self.update_idx, options={"scene": scene})
+        logs.rr.record_episode(
+            env, agent, step=self.step, seed=self.update_idx, options={"scene": scene}
+        )
 
     # ------------------------------------------------------------------ the loop
     def _done(self, t_start: float) -> bool:
@@ -357,9 +415,15 @@ class Trainer:
         # Every rank must stop at the same update (their clocks differ).
         return bool(self.d.sum([float(stop)])[0] > 0)
 
-    def collect(self, obs: dict[str, np.ndarray], state: Any, starts: torch.Tensor, ep: dict[str, np.ndarray]):
+    def collect(
+        self,
+        obs: dict[str, np.ndarray],
+        state: Any,
+        starts: torch.Tensor,
+        ep: dict[str, np.ndarray],
+    ):
         """One rollout of ``rollout_steps`` (policy in eval mode: no mask, no dropout)."""
-        policy, st, B = self.policy, self.storage, self.cfg.num_envs
+        policy, st = self.policy, self.storage
         policy.eval()
         st.state0 = state.detach()
         finished: list[tuple[float, float, float]] = []
@@ -369,14 +433,23 @@ class Trainer:
                 actions = res.action.cpu().numpy()
                 next_obs, reward, term, trunc, _ = self.envs.step(actions)
                 done = np.logical_or(term, trunc)
-                st.insert(t, obs, starts, res.action, res.log_prob, res.value,
-                          torch.as_tensor(reward, dtype=torch.float32, device=self.device),
-                          torch.as_tensor(done, device=self.device))  # fmt: skip
+                st.insert(
+                    t,
+                    obs,
+                    starts,
+                    res.action,
+                    res.log_prob,
+                    res.value,
+                    torch.as_tensor(reward, dtype=torch.float32, device=self.device),
+                    torch.as_tensor(done, device=self.device),
+                )
                 ep["ret"] += reward
                 ep["len"] += 1
                 for i in np.flatnonzero(done):
                     # Only a successful DONE earns a positive reward (+5).
-                    finished.append((float(term[i] and reward[i] > 0), float(ep["ret"][i]), float(ep["len"][i])))
+                    finished.append(
+                        (float(term[i] and reward[i] > 0), float(ep["ret"][i]), float(ep["len"][i]))
+                    )
                     ep["ret"][i] = 0.0
                     ep["len"][i] = 0
                 obs, state = next_obs, res.state
@@ -399,9 +472,15 @@ class Trainer:
             from tqdm import tqdm
 
             total = cfg.total_steps or (cfg.total_episodes if cfg.total_steps is None else None)
-            bar = tqdm(total=cfg.total_steps, initial=self.step, unit="step", file=sys.stderr,
-                       dynamic_ncols=True, mininterval=1.0 if sys.stderr.isatty() else 30.0,
-                       desc=f"{cfg.variant}")  # fmt: skip
+            bar = tqdm(
+                total=cfg.total_steps,
+                initial=self.step,
+                unit="step",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                mininterval=1.0 if sys.stderr.isatty() else 30.0,
+                desc=f"{cfg.variant}",
+            )
             del total
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         t_start = time.perf_counter()
@@ -420,21 +499,32 @@ class Trainer:
                 self.window.extend(finished)
                 self.update_idx += 1
                 self.step += cfg.rollout_steps * N * world
-                sums = self.d.sum([float(len(finished)), *(
-                    sum(w[k] for w in self.window) for k in range(3)), float(len(self.window))])  # fmt: skip
+                sums = self.d.sum(
+                    [
+                        float(len(finished)),
+                        *(sum(w[k] for w in self.window) for k in range(3)),
+                        float(len(self.window)),
+                    ]
+                )
                 self.episodes += int(sums[0])
                 n_win = max(sums[4], 1.0)
                 row: dict[str, Any] = {
-                    "step": self.step, "update": self.update_idx, "episodes": self.episodes,
+                    "step": self.step,
+                    "update": self.update_idx,
+                    "episodes": self.episodes,
                     "time_s": round(self.elapsed0 + time.perf_counter() - t_start, 1),
-                    "steps_per_s": round(cfg.rollout_steps * N * world / (time.perf_counter() - t0), 1),
+                    "steps_per_s": round(
+                        cfg.rollout_steps * N * world / (time.perf_counter() - t0), 1
+                    ),
                     "success": sums[1] / n_win if sums[4] else None,
                     "reward": sums[2] / n_win if sums[4] else None,
                     "episode_length": sums[3] / n_win if sums[4] else None,
                     **stats,
-                }  # fmt: skip
+                }
                 if not all(math.isfinite(v) for v in stats.values()):
-                    raise FloatingPointError(f"non-finite PPO losses at update {self.update_idx}: {stats}")
+                    raise FloatingPointError(
+                        f"non-finite PPO losses at update {self.update_idx}: {stats}"
+                    )
                 if self.is_main:
                     assert logs is not None
                     elapsed = self.elapsed0 + time.perf_counter() - t_start
@@ -459,8 +549,13 @@ class Trainer:
                 elapsed = self.elapsed0 + time.perf_counter() - t_start
                 if cfg.eval_every and self.update_idx % cfg.eval_every != 0:
                     assert logs is not None
-                    logs.scalars({"step": self.step, "update": self.update_idx,
-                                  **self._validate_and_keep_best(elapsed)})  # fmt: skip
+                    logs.scalars(
+                        {
+                            "step": self.step,
+                            "update": self.update_idx,
+                            **self._validate_and_keep_best(elapsed),
+                        }
+                    )
                 self.save("last.pt", elapsed)
                 if logs is not None and cfg.record_every:
                     self.record(logs)
@@ -468,8 +563,10 @@ class Trainer:
             status = 130
             if self.is_main:
                 path = self.save("last.pt", self.elapsed0 + time.perf_counter() - t_start)
-                print(f"\ninterrupted at step {self.step}: saved {path} (continue with --resume)",
-                      file=sys.stderr)  # fmt: skip
+                print(
+                    f"\ninterrupted at step {self.step}: saved {path} (continue with --resume)",
+                    file=sys.stderr,
+                )
         finally:
             signal.signal(signal.SIGTERM, old_term)
             if bar is not None:
@@ -481,8 +578,11 @@ class Trainer:
                 self._eval_env.close()
             self.d.close()
         if self.is_main and status == 0:
-            print(f"done: {self.step} steps, {self.episodes} episodes, "
-                  f"best val SR {self.best_val['success']:.3f} -> {out}", file=sys.stderr)  # fmt: skip
+            print(
+                f"done: {self.step} steps, {self.episodes} episodes, "
+                f"best val SR {self.best_val['success']:.3f} -> {out}",
+                file=sys.stderr,
+            )
         return status
 
     def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
@@ -495,13 +595,16 @@ class Trainer:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``python -m agents.crest.train`` / ``mjnav train``; returns the exit status."""
+    """Entry point of ``python -m agents.crest.train`` / ``mjnav train``; returns the status."""
     args = build_parser().parse_args(argv)
     try:
         cfg, doc = _resolve_config(args)
     except (ValueError, ckpt.CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    if args.print_config:
+        print(json.dumps(cfg.to_dict(), indent=2))
+        return 0
     try:
         trainer = Trainer(cfg, Path(args.out), doc, quiet=args.quiet)
     except (ValueError, ckpt.CheckpointError) as err:
@@ -510,16 +613,34 @@ def main(argv: list[str] | None = None) -> int:
     return trainer.run()
 
 
-def quick_demo(out_dir: str | os.PathLike[str], minutes: float = 10.0, *, variant: str = "crest",
-               seed: int = 0, quiet: bool = False) -> Path:  # fmt: skip
+def quick_demo(
+    out_dir: str | os.PathLike[str],
+    minutes: float = 10.0,
+    *,
+    variant: str = "crest",
+    seed: int = 0,
+    quiet: bool = False,
+) -> Path:
     """Train the quick preset for ``minutes`` of wall time; returns the best (else last) checkpoint.
 
     Raises:
         RuntimeError: if training fails.
     """
     out = Path(out_dir)
-    argv = ["--preset", "quick", "--variant", variant, "--out", str(out), "--seed", str(seed),
-            "--time-limit-min", str(minutes), "--total-steps", "none"]  # fmt: skip
+    argv = [
+        "--preset",
+        "quick",
+        "--variant",
+        variant,
+        "--out",
+        str(out),
+        "--seed",
+        str(seed),
+        "--time-limit-min",
+        str(minutes),
+        "--total-steps",
+        "none",
+    ]
     if quiet:
         argv.append("--quiet")
     code = main(argv)
