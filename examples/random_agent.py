@@ -32,7 +32,7 @@ def main() -> None:
             row = obs["detections"][obs["target"]]
             # Seen and big in the frame: probably close enough to call DONE.
             action = DONE if row[0] > 0 and row[5] > 0.02 else int(rng.integers(0, 5))
-            obs, reward, terminated, truncated, info = env.step(action)
+            obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
         print(
             f"episode {episode}: {info['scene']:<15} target {info['target_name']:<13} "
