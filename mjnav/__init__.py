@@ -26,6 +26,7 @@ if ENV_ID not in gymnasium.registry:
 _LAZY = {
     "ObjectNavEnv": "mjnav.env",
     "ShortestPathAgent": "mjnav.oracle",
+    "RandomAgent": "mjnav.oracle",
     "scenes": "mjnav.scenes",
     "episodes": "mjnav.episodes",
     "metrics": "mjnav.metrics",
@@ -48,6 +49,7 @@ __all__ = [
     "Action",
     "ObjectNavConfig",
     "ObjectNavEnv",
+    "RandomAgent",
     "ShortestPathAgent",
     "episodes",
     "metrics",

@@ -12,6 +12,7 @@ _HANDOFFS = {
     "record": ("viz.record", "viz", "record episodes to a Rerun .rrd file"),
     "train": ("agents.crest.train", "agent", "train CResT (or a baseline) with RL"),
     "eval": ("agents.crest.evaluate", "agent", "evaluate a checkpoint or a reference agent"),
+    "bench": ("mjnav.bench", None, "measure env speed against the raw renderer and Miniworld"),
 }
 
 
@@ -56,6 +57,8 @@ def _handoff(command: str, argv: list[str]) -> int:
     try:
         mod = importlib.import_module(module)
     except ImportError as err:
+        if extra is None:
+            raise
         missing = getattr(err, "name", None) or str(err)
         print(
             f"mjnav {command} needs the '{extra}' extra ({missing} could not be imported): "
@@ -87,9 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--episodes", type=int, default=20, help="evaluation episodes per reference agent"
     )
     for name, (_, extra, help_) in _HANDOFFS.items():
-        sub.add_parser(
-            name, help=f"{help_} (needs mjnav[{extra}]; see `mjnav {name} --help`)", add_help=False
-        )
+        needs = f"needs mjnav[{extra}]; " if extra else ""
+        sub.add_parser(name, help=f"{help_} ({needs}see `mjnav {name} --help`)", add_help=False)
     return ap
 
 

@@ -15,27 +15,12 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
 from mjnav.catalog import KINDS
-from mjnav.config import Action
 from mjnav.episodes import Episode, load
 from mjnav.metrics import format_table, summarize_by_kind
 
 DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
-
-
-class RandomAgent:
-    """Uniformly random actions from a seeded generator (the paper's Random row)."""
-
-    def __init__(self, seed: int = 0):
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self) -> None:
-        """Nothing to forget."""
-
-    def act(self, obs: Any = None, info: Any = None) -> Action:
-        return Action(int(self.rng.integers(len(Action))))
 
 
 def spread(episodes: list[Episode], n: int) -> list[Episode]:
@@ -66,7 +51,7 @@ def run_episodes(env: gym.Env, agent: Any, episodes: list[Episode]) -> list[dict
 def run_demo(out: Path, *, episodes: int = 20) -> int:
     """Write pictures, the reference table and (if installed) recordings and a trained agent."""
     from mjnav.gallery import contact_sheet
-    from mjnav.oracle import ShortestPathAgent
+    from mjnav.oracle import RandomAgent, ShortestPathAgent
 
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

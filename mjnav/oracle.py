@@ -1,10 +1,12 @@
-"""The oracle: an agent that follows a shortest path on the env's exact action graph, then DONE."""
+"""Reference agents: the oracle (a shortest path on the env's exact action graph, then DONE) and
+the uniformly random agent (the paper's Random row)."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from mjnav.config import Action
 
@@ -42,6 +44,26 @@ class ShortestPathAgent:
         action = Action(self._plan.pop(0))
         self._expect = _predict(lp, action)
         return action
+
+
+class RandomAgent:
+    """Uniformly random actions over all of them, DONE included, from a seeded generator.
+
+    Args:
+        n_actions: Size of the action space.
+        seed: Seed of the generator (None: fresh entropy).
+    """
+
+    def __init__(self, n_actions: int = len(Action), seed: int | None = None):
+        self.n = n_actions
+        self.rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        """Nothing to forget between episodes."""
+
+    def act(self, obs: Any = None, info: Any = None) -> int:
+        """A uniformly random action."""
+        return int(self.rng.integers(self.n))
 
 
 def _predict(lp, action: Action):

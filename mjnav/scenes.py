@@ -13,8 +13,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from dm_control import mjcf
 
+from mjnav._dm import mjcf
 from mjnav.catalog import KINDS
 from mjnav.layout import (
     SCENES_PER_KIND,

@@ -15,9 +15,8 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from dm_control import mjcf
-from dm_control.mujoco import engine, wrapper
 
+from mjnav._dm import GL_HELP, engine, mjcf, wrapper
 from mjnav.catalog import CATEGORY_INDEX
 from mjnav.layout import AGENT_RADIUS, EYE_HEIGHT, GRID
 from mjnav.scenes import (
@@ -35,14 +34,6 @@ from mjnav.scenes import (
 AGENT_HEIGHT = 1.8
 #: Horizontal distance within which a visible instance counts (AI2-THOR's visibilityDistance).
 VISIBILITY_DISTANCE = 1.5
-
-_GL_HELP = (
-    "mjnav renders headless through EGL (MUJOCO_GL=egl) and could not create an OpenGL context. "
-    "On Debian/Ubuntu install the Mesa EGL driver: `apt-get install libegl1 libgl1-mesa-dri` "
-    "(plus libglvnd0); on other systems install an EGL-capable OpenGL driver, or set MUJOCO_GL "
-    "to another backend."
-)
-
 
 _FORK_HELP = (
     "this process was forked from a parent that had already rendered with OpenGL; EGL contexts "
@@ -297,7 +288,7 @@ class Simulator:
             try:
                 cam = engine.Camera(self.physics, size, size, camera_id=cam_id)
             except Exception as err:  # dm_control raises several types when EGL is missing
-                raise RenderingUnavailableError(f"{_GL_HELP} (cause: {err!r})") from err
+                raise RenderingUnavailableError(f"{GL_HELP} (cause: {err!r})") from err
             _GL_PID = os.getpid()
             self._cameras[key] = cam
         return cam

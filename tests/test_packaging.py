@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 import sysconfig
@@ -89,3 +90,20 @@ def test_wheel_installs_into_a_fresh_venv_and_renders(tmp_path):
         [str(py), "-c", code], check=True, cwd=tmp_path, capture_output=True, text=True
     )
     assert str(env_dir) in out.stdout
+
+
+def test_missing_egl_gives_a_clear_message():
+    env = {
+        **os.environ,
+        "__EGL_VENDOR_LIBRARY_FILENAMES": "/nonexistent/egl_vendor.json",
+        "MUJOCO_GL": "egl",
+    }
+    res = subprocess.run(
+        [sys.executable, "-c", "import mjnav.scenes"],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode != 0
+    assert "apt-get install libegl1 libgl1-mesa-dri" in res.stderr

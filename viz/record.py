@@ -11,24 +11,9 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 
 #: Every observation the recorder can show; agents read the keys they need.
 RECORD_OBSERVATIONS = ("rgb", "target", "depth", "segmentation", "detections")
-
-
-class RandomAgent:
-    """Uniformly random actions (the random baseline), seeded for reproducible recordings."""
-
-    def __init__(self, n_actions: int, seed: int | None = None):
-        self.n = n_actions
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self) -> None:
-        """Nothing to forget between episodes."""
-
-    def act(self, obs: Any = None, info: Any = None) -> int:
-        return int(self.rng.integers(self.n))
 
 
 def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
@@ -39,6 +24,8 @@ def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
         ImportError: when ``checkpoint:`` is used but the CResT agent code is unavailable.
     """
     if spec == "random":
+        from mjnav.oracle import RandomAgent
+
         return RandomAgent(env.action_space.n, seed)
     if spec == "oracle":
         import mjnav

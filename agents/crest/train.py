@@ -286,15 +286,15 @@ class Trainer:
                 self.envs.single_action_space,
                 **cfg.model,
             ).to(self.device)
+            self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+            self.step = self.update_idx = self.episodes = 0
+            self.best_val: dict[str, float] = {"success": -1.0, "spl": -1.0}
+            self.elapsed0 = 0.0
+            if doc is not None:
+                self._restore(doc)
         except BaseException:
             self.envs.close()
             raise
-        self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
-        self.step = self.update_idx = self.episodes = 0
-        self.best_val: dict[str, float] = {"success": -1.0, "spl": -1.0}
-        self.elapsed0 = 0.0
-        if doc is not None:
-            self._restore(doc)
         self.ppo = PPOSettings(
             clip=cfg.clip,
             epochs=cfg.epochs,
@@ -471,7 +471,6 @@ class Trainer:
         if self.is_main and not self.quiet:
             from tqdm import tqdm
 
-            total = cfg.total_steps or (cfg.total_episodes if cfg.total_steps is None else None)
             bar = tqdm(
                 total=cfg.total_steps,
                 initial=self.step,
@@ -481,7 +480,6 @@ class Trainer:
                 mininterval=1.0 if sys.stderr.isatty() else 30.0,
                 desc=f"{cfg.variant}",
             )
-            del total
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         t_start = time.perf_counter()
         status = 0
