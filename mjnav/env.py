@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import operator
 from collections import OrderedDict
 from typing import Any, ClassVar
 
@@ -16,8 +17,10 @@ from mjnav.layout import parse_name
 from mjnav.navigation import PITCH_MAX, PITCH_MIN, PITCH_STEP, YAW_STEP, LatticePose, NavMesh
 
 
-class _World:
-    """One compiled scene with its navmesh (built lazily, cached per env)."""
+class World:
+    """One scene as the env uses it: ``scene`` (layout and MJCF), ``sim`` (compiled model,
+    camera, rays) and ``nav`` (lattice, geodesics, shortest paths). Envs build them lazily and
+    keep a few (``scene_cache_size``)."""
 
     def __init__(self, name: str, size: int):
         from mjnav.scenes import build
@@ -75,9 +78,10 @@ class ObjectNavEnv(gym.Env):
                 f"got {render_mode!r}"
             )
         self.render_mode = render_mode
-        self.config = kwargs.pop("config", None) or ObjectNavConfig(**kwargs)
-        if kwargs and self.config is not None and not isinstance(self.config, ObjectNavConfig):
-            raise TypeError("config must be an ObjectNavConfig")
+        config = kwargs.pop("config", None)
+        if config is not None and (kwargs or not isinstance(config, ObjectNavConfig)):
+            raise TypeError("pass either config=ObjectNavConfig(...) or keyword settings, not both")
+        self.config = config if config is not None else ObjectNavConfig(**kwargs)
         size = self.config.render_size
         obs: dict[str, spaces.Space] = {}
         for key in self.config.observations:
@@ -93,8 +97,8 @@ class ObjectNavEnv(gym.Env):
                 obs[key] = spaces.Box(0.0, 1.0, (len(CATEGORIES), 6), np.float32)
         self.observation_space = spaces.Dict(obs)
         self.action_space = spaces.Discrete(len(Action))
-        self._worlds: OrderedDict[str, _World] = OrderedDict()
-        self._world: _World | None = None
+        self._worlds: OrderedDict[str, World] = OrderedDict()
+        self._world: World | None = None
         self._obs_cache: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
         self._lp: LatticePose | None = None
         self._target = 0
@@ -106,10 +110,10 @@ class ObjectNavEnv(gym.Env):
 
     # ------------------------------------------------------------------------- world cache
 
-    def _get_world(self, name: str) -> _World:
+    def _get_world(self, name: str) -> World:
         world = self._worlds.get(name)
         if world is None:
-            world = _World(name, self.config.render_size)
+            world = World(name, self.config.render_size)
             self._worlds[name] = world
             while len(self._worlds) > self.config.scene_cache_size:
                 _, old = self._worlds.popitem(last=False)
@@ -160,7 +164,7 @@ class ObjectNavEnv(gym.Env):
             self._optimal = -1 if path is None else len(path) + 1
         return self._observe(), self._info()
 
-    def _sample_start(self, world: _World) -> LatticePose:
+    def _sample_start(self, world: World) -> LatticePose:
         pts = world.nav.reachable_points()
         rng = self.np_random
         for _ in range(1000):
@@ -172,7 +176,7 @@ class ObjectNavEnv(gym.Env):
             f"no start pose in {world.scene.name} that does not already see the target"
         )
 
-    def _check_start(self, world: _World, start: Any) -> LatticePose:
+    def _check_start(self, world: World, start: Any) -> LatticePose:
         try:
             x, y, yaw, pitch = (float(v) for v in start)
         except (TypeError, ValueError) as err:
@@ -198,9 +202,8 @@ class ObjectNavEnv(gym.Env):
                 "step() called before reset() or after the episode ended; call reset()"
             )
         try:
-            a = Action(int(action))
-            if a != action and not isinstance(action, (int, np.integer)):
-                raise ValueError
+            # operator.index takes ints, numpy integers and 0-d integer arrays, not floats or str.
+            a = Action(operator.index(action))
         except (ValueError, TypeError):
             valid = ", ".join(f"{x.value}={x.name}" for x in Action)
             raise ValueError(f"invalid action {action!r}; valid actions: {valid}") from None
@@ -269,7 +272,7 @@ class ObjectNavEnv(gym.Env):
             obs["target"] = self._target
         return {k: obs[k] for k in self.config.observations}
 
-    def _render_obs(self, world: _World, lp: LatticePose) -> dict[str, Any]:
+    def _render_obs(self, world: World, lp: LatticePose) -> dict[str, Any]:
         keys = self.config.observations
         world.sim.set_pose(lp.pose())
         need_inst = "segmentation" in keys or "detections" in keys
@@ -322,7 +325,7 @@ class ObjectNavEnv(gym.Env):
         self._world = self._get_world(name) if name is not None else None
 
     @property
-    def world(self) -> _World | None:
+    def world(self) -> World | None:
         """The current scene, simulator and navmesh (None before the first reset)."""
         return self._world
 

@@ -114,6 +114,9 @@ class Simulator:
         self.size = size
         self.physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
+        # The offscreen buffer must hold the largest image asked for (GL contexts are made later).
+        vis = self.model.vis.global_
+        vis.offwidth, vis.offheight = max(vis.offwidth, size), max(vis.offheight, size)
         mujoco.mj_kinematics(self.model, self.data)
         m = self.model
         self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)

@@ -12,14 +12,14 @@ import pytest
 @pytest.fixture(scope="session")
 def world_cache():
     """Build each scene's simulator and navmesh once per test session."""
-    from mjnav.env import _World
+    from mjnav.env import World
 
-    worlds: dict[tuple[str, int], _World] = {}
+    worlds: dict[tuple[str, int], World] = {}
 
-    def get(name: str, size: int = 64) -> _World:
+    def get(name: str, size: int = 64) -> World:
         key = (name, size)
         if key not in worlds:
-            worlds[key] = _World(name, size)
+            worlds[key] = World(name, size)
         return worlds[key]
 
     yield get
