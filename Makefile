@@ -33,5 +33,9 @@ format: $(STAMP)
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
 
+bench: $(STAMP)  ## env speed vs the raw renderer and Miniworld (docs/performance.md)
+	$(BIN)/python -m pip install -q 'miniworld>=2.1'
+	$(BIN)/mjnav bench --json runs/bench.json
+
 clean:
 	rm -rf runs build dist *.egg-info

@@ -76,8 +76,10 @@ class ObjectNavConfig:
     """Which observation keys to provide, from ``OBSERVATION_KEYS``."""
     render_size: int = 224
     """Side of the square egocentric image in pixels."""
-    max_episode_steps: int | None = None
-    """Step limit; None means 200 in living rooms and 100 elsewhere (SPEC §3)."""
+    step_limit: int | None = None
+    """The env's own step limit; None means 200 in living rooms and 100 elsewhere (SPEC §3).
+    (``gym.make(step_limit=N)`` is consumed by Gymnasium, which wraps a ``TimeLimit`` on
+    top: that can shorten episodes, never lengthen them; use ``step_limit`` for longer ones.)"""
     step_penalty: float = -0.001
     """Reward of every step that is not a successful DONE."""
     success_reward: float = 5.0
@@ -103,12 +105,10 @@ class ObjectNavConfig:
         object.__setattr__(self, "observations", obs)
         if not isinstance(self.render_size, int) or not 16 <= self.render_size <= 2048:
             raise ValueError(f"render_size must be an int in [16, 2048], got {self.render_size!r}")
-        if self.max_episode_steps is not None and (
-            not isinstance(self.max_episode_steps, int) or self.max_episode_steps < 1
+        if self.step_limit is not None and (
+            not isinstance(self.step_limit, int) or self.step_limit < 1
         ):
-            raise ValueError(
-                f"max_episode_steps must be a positive int or None, got {self.max_episode_steps!r}"
-            )
+            raise ValueError(f"step_limit must be a positive int or None, got {self.step_limit!r}")
         if not isinstance(self.scene_cache_size, int) or self.scene_cache_size < 1:
             raise ValueError(
                 f"scene_cache_size must be a positive int, got {self.scene_cache_size!r}"

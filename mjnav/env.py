@@ -60,11 +60,12 @@ class ObjectNavEnv(gym.Env):
 
     ## Episode End
     Terminated by DONE (successful or not). Truncated after 200 steps in living rooms and 100
-    elsewhere (``max_episode_steps`` overrides).
+    elsewhere (``step_limit`` overrides; ``gym.make(max_episode_steps=N)`` adds Gymnasium's
+    TimeLimit on top, which can only shorten episodes).
 
     ## Arguments
     ``gymnasium.make("mjnav/ObjectNav-v0", scenes="train", observations=("rgb", "target"),
-    render_size=224, max_episode_steps=None, render_mode=None, ...)``; see ``ObjectNavConfig``.
+    render_size=224, step_limit=None, render_mode=None, ...)``; see ``ObjectNavConfig``.
     ``reset(options={"scene": name, "target": category, "start_pose": (x, y, yaw_deg, pitch_deg)})``
     pins any part of the episode.
     """
@@ -230,10 +231,13 @@ class ObjectNavEnv(gym.Env):
             if self._success:
                 reward = self.config.success_reward
         self._last_success = ok
-        limit = self.config.max_episode_steps or DEFAULT_MAX_STEPS[world.scene.kind]
+        limit = self._step_limit(world)
         truncated = not terminated and self._steps >= limit
         self._done = terminated or truncated
         return self._observe(), float(reward), terminated, truncated, self._info()
+
+    def _step_limit(self, world: World) -> int:
+        return self.config.step_limit or DEFAULT_MAX_STEPS[world.scene.kind]
 
     def render(self) -> np.ndarray | None:
         """Top-down view of the room with the agent (``render_mode="rgb_array"``)."""

@@ -76,8 +76,8 @@ def test_config_validation_errors():
         make(scenes="garage_01")
     with pytest.raises(ValueError, match="render_size"):
         make(render_size=3)
-    with pytest.raises(ValueError, match="max_episode_steps"):
-        make(max_episode_steps=0)
+    with pytest.raises(ValueError, match="step_limit"):
+        make(step_limit=0)
 
 
 def test_move_ahead_is_exact_at_every_heading():
@@ -178,11 +178,21 @@ def test_step_limits(scene, limit):
         assert truncated == (t == limit)
     assert info["episode_length"] == limit
     env.close()
-    env = make(
-        scenes=scene, observations=("target",), max_episode_steps=3, compute_optimal_length=False
-    )
+    env = make(scenes=scene, observations=("target",), step_limit=3, compute_optimal_length=False)
     env.reset(seed=0)
     assert [env.step(Action.ROTATE_LEFT)[3] for _ in range(3)] == [False, False, True]
+    env.close()
+    # A limit above the kind's default really is longer (step_limit is the env's own setting).
+    longer = limit + 20
+    env = make(
+        scenes=scene,
+        observations=("target",),
+        compute_optimal_length=False,
+        step_limit=longer,
+    )
+    env.reset(seed=0)
+    flags = [env.step(Action.ROTATE_LEFT)[3] for _ in range(longer)]
+    assert flags.index(True) == longer - 1
     env.close()
 
 

@@ -80,7 +80,7 @@ def run_episode(env, agent, seed=None):
 def test_recording_reads_back(tmp_path):
     path = tmp_path / "run.rrd"
     env = RerunRecorder(make_env(max_episode_steps=6), path, jpeg_quality=80, map_size=128)
-    agent = record_cli.RandomAgent(6, seed=1)
+    agent = mjnav.RandomAgent(6, seed=1)
     episodes = [run_episode(env, mjnav.ShortestPathAgent(env), seed=0), run_episode(env, agent)]
     assert not path.exists()  # still the .partial file until close()
     env.close()
@@ -295,7 +295,7 @@ def test_training_logger(tmp_path):
     with TrainingLogger(path, config={"lr": 1e-4}, flush_every=3) as tlog:
         for step in range(0, 70, 10):
             tlog.log_scalars(step, loss=1.0 / (step + 1), entropy=float("nan"))
-        info = tlog.record_episode(env, record_cli.RandomAgent(6, seed=0), step=60, seed=0)
+        info = tlog.record_episode(env, mjnav.RandomAgent(6, seed=0), step=60, seed=0)
         tlog.log_text(60, "done")
     env.close()
     data = read_rrd(path)

@@ -16,7 +16,8 @@ from typing import Any
 import gymnasium as gym
 
 import mjnav  # noqa: F401 - registers the env
-from viz.record import RECORD_OBSERVATIONS, RandomAgent
+from mjnav.oracle import RandomAgent
+from viz.record import RECORD_OBSERVATIONS
 from viz.wrapper import RerunRecorder
 
 

@@ -12,6 +12,8 @@ from typing import Any
 
 import gymnasium as gym
 
+import mjnav
+
 #: Every observation the recorder can show; agents read the keys they need.
 RECORD_OBSERVATIONS = ("rgb", "target", "depth", "segmentation", "detections")
 
@@ -24,12 +26,8 @@ def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
         ImportError: when ``checkpoint:`` is used but the CResT agent code is unavailable.
     """
     if spec == "random":
-        from mjnav.oracle import RandomAgent
-
-        return RandomAgent(env.action_space.n, seed)
+        return mjnav.RandomAgent(env.action_space.n, seed)
     if spec == "oracle":
-        import mjnav
-
         return mjnav.ShortestPathAgent(env)
     if spec.startswith("checkpoint:"):
         path = spec.split(":", 1)[1]

@@ -219,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scenes",
         default=None,
-        help="training scenes for --split train without a checkpoint (split or names)",
+        help="training scenes for --split train without a checkpoint (split or comma-separated names)",
     )
     p.add_argument(
         "--max-steps",
@@ -270,6 +270,8 @@ def main(argv: list[str] | None = None) -> int:
         train_scenes = args.scenes
         size = args.size or 64
         observations = ("target",)  # random and oracle need no image: nothing is rendered
+    if isinstance(train_scenes, str) and "," in train_scenes:
+        train_scenes = [s.strip() for s in train_scenes.split(",") if s.strip()]
     try:
         episodes = episode_list(args.split, args.episodes, train_scenes=train_scenes)
     except ValueError as err:

@@ -567,14 +567,15 @@ class Trainer:
                 )
         finally:
             signal.signal(signal.SIGTERM, old_term)
-            if bar is not None:
-                bar.close()
-            if logs is not None:
-                logs.close()
-            self.envs.close()
-            if self._eval_env is not None:
-                self._eval_env.close()
-            self.d.close()
+            closers = [self.envs.close, self.d.close]
+            closers += [bar.close] if bar is not None else []
+            closers += [logs.close] if logs is not None else []
+            closers += [self._eval_env.close] if self._eval_env is not None else []
+            for close in closers:  # one failing close (e.g. a full disk) must not skip the rest
+                try:
+                    close()
+                except Exception as err:
+                    print(f"warning: {close.__qualname__} failed: {err}", file=sys.stderr)
         if self.is_main and status == 0:
             print(
                 f"done: {self.step} steps, {self.episodes} episodes, "
