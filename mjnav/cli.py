@@ -35,6 +35,8 @@ def _scenes(args: argparse.Namespace) -> int:
 
         print(contact_sheet(args.name, Path(args.out), size=args.size))
         return 0
+    if args.action == "check":
+        return _check(scenes.names(args.split, args.kind), args.size)
     if args.action == "export":
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -43,6 +45,47 @@ def _scenes(args: argparse.Namespace) -> int:
         print(path)
         return 0
     raise AssertionError(args.action)
+
+
+def _check(names: list[str], size: int) -> int:
+    """Build, compile and render every scene, and check that every target instance is findable."""
+    import time
+
+    from mjnav.navigation import NavMesh
+    from mjnav.scenes import build
+    from mjnav.sim import Pose, Simulator
+
+    t_build = t_compile = t_render = t_find = 0.0
+    bad: list[str] = []
+    frames = 0
+    for name in names:
+        t0 = time.perf_counter()
+        scene = build(name)
+        t1 = time.perf_counter()
+        sim = Simulator(scene, size=size)
+        t2 = time.perf_counter()
+        nav = NavMesh(sim)
+        x, y = nav.reachable_points()[0]
+        for k in range(8):  # also creates the GL context on the first frame
+            sim.set_pose(Pose(float(x), float(y), 45.0 * k, 0.0))
+            sim.render()
+        frames += 8
+        t3 = time.perf_counter()
+        bad += [f"{name}/{n}" for i, n in enumerate(sim.instance_names) if nav.view_spot(i) is None]
+        t4 = time.perf_counter()
+        sim.close()
+        t_build, t_compile, t_render, t_find = (
+            t_build + t1 - t0, t_compile + t2 - t1, t_render + t3 - t2, t_find + t4 - t3
+        )  # fmt: skip
+    n = len(names)
+    print(f"{n} scenes: build {t_build:.1f} s ({1e3 * t_build / n:.0f} ms each), compile "
+          f"{t_compile:.1f} s ({1e3 * t_compile / n:.0f} ms each), first {frames} frames at "
+          f"{size}x{size} incl. GL setup {t_render:.1f} s, findability {t_find:.1f} s")  # fmt: skip
+    if bad:
+        print(f"NOT FINDABLE ({len(bad)}): {' '.join(bad)}")
+        return 1
+    print("every target instance is visible from a reachable pose")
+    return 0
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -81,6 +124,12 @@ def build_parser() -> argparse.ArgumentParser:
     show.add_argument("name")
     show.add_argument("--out", required=True, help="PNG file to write")
     show.add_argument("--size", type=int, default=256, help="egocentric view size in pixels")
+    ck = scs.add_parser(
+        "check", help="build, compile and render scenes; check findability; time it"
+    )
+    ck.add_argument("--split", choices=["train", "val", "test"])
+    ck.add_argument("--kind", choices=["kitchen", "living_room", "bedroom", "bathroom"])
+    ck.add_argument("--size", type=int, default=224)
     ex = scs.add_parser("export", help="write the scene's MJCF (opens in MuJoCo's viewer)")
     ex.add_argument("name")
     ex.add_argument("--out", required=True, help="folder to write NAME.xml into")

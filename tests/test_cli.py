@@ -40,3 +40,9 @@ def test_python_dash_m_entry_point():
         check=True,
     )
     assert len(out.stdout.splitlines()) == 120
+
+
+def test_scenes_check(capsys):
+    assert main(["scenes", "check", "--split", "test", "--kind", "bathroom", "--size", "32"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("5 scenes: build") and "every target instance is visible" in out
