@@ -64,13 +64,13 @@ def _check(names: list[str], size: int) -> int:
         t1 = time.perf_counter()
         sim = Simulator(scene, size=size)
         t2 = time.perf_counter()
-        nav = NavMesh(sim)
-        x, y = nav.reachable_points()[0]
-        for k in range(8):  # also creates the GL context on the first frame
-            sim.set_pose(Pose(float(x), float(y), 45.0 * k, 0.0))
+        w, d = scene.layout.size
+        for k in range(8):  # the first frame also creates the GL context
+            sim.set_pose(Pose(w / 2, d / 2, 45.0 * k, 0.0))
             sim.render()
         frames += 8
         t3 = time.perf_counter()
+        nav = NavMesh(sim)
         bad += [f"{name}/{n}" for i, n in enumerate(sim.instance_names) if nav.view_spot(i) is None]
         t4 = time.perf_counter()
         sim.close()
@@ -80,7 +80,7 @@ def _check(names: list[str], size: int) -> int:
     n = len(names)
     print(f"{n} scenes: build {t_build:.1f} s ({1e3 * t_build / n:.0f} ms each), compile "
           f"{t_compile:.1f} s ({1e3 * t_compile / n:.0f} ms each), first {frames} frames at "
-          f"{size}x{size} incl. GL setup {t_render:.1f} s, findability {t_find:.1f} s")  # fmt: skip
+          f"{size}x{size} incl. GL setup {t_render:.1f} s, navmesh + findability {t_find:.1f} s")  # fmt: skip
     if bad:
         print(f"NOT FINDABLE ({len(bad)}): {' '.join(bad)}")
         return 1
