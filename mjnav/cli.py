@@ -78,9 +78,11 @@ def _check(names: list[str], size: int) -> int:
             t_build + t1 - t0, t_compile + t2 - t1, t_render + t3 - t2, t_find + t4 - t3
         )  # fmt: skip
     n = len(names)
-    print(f"{n} scenes: build {t_build:.1f} s ({1e3 * t_build / n:.0f} ms each), compile "
-          f"{t_compile:.1f} s ({1e3 * t_compile / n:.0f} ms each), first {frames} frames at "
-          f"{size}x{size} incl. GL setup {t_render:.1f} s, navmesh + findability {t_find:.1f} s")  # fmt: skip
+    print(
+        f"{n} scenes: build {t_build:.1f} s ({1e3 * t_build / n:.0f} ms each), compile "
+        f"{t_compile:.1f} s ({1e3 * t_compile / n:.0f} ms each), first {frames} frames at "
+        f"{size}x{size} incl. GL setup {t_render:.1f} s, navmesh + findability {t_find:.1f} s"
+    )
     if bad:
         print(f"NOT FINDABLE ({len(bad)}): {' '.join(bad)}")
         return 1
