@@ -280,8 +280,18 @@ class NavMesh:
         if self.visible(lp, category):
             return 0.0
         _, succ = self.fields(category)
-        value = float(succ[self._cell(lp.x, lp.y)])
-        return value if math.isfinite(value) else float("inf")
+        # The agent's own cell can be blocked at its centre although the agent fits where it
+        # stands (cells are 0.1 m, positions are exact): step to the best nearby free cell.
+        i0, j0 = self._cell(lp.x, lp.y)
+        best = math.inf
+        for i in range(max(i0 - 2, 0), min(i0 + 3, self.nx)):
+            for j in range(max(j0 - 2, 0), min(j0 + 3, self.ny)):
+                value = succ[i, j]
+                if math.isfinite(value):
+                    cx, cy = (i + 0.5) * self.res, (j + 0.5) * self.res
+                    if (i, j) == (i0, j0) or self.sim.path_free(lp.x, lp.y, cx, cy):
+                        best = min(best, float(value) + math.hypot(cx - lp.x, cy - lp.y))
+        return best
 
     # ------------------------------------------------------------------------- shortest paths
 

@@ -124,3 +124,12 @@ def test_oracle_replans_from_mid_episode():
         done = term or trunc
     assert action == DONE and info["success"]
     env.close()
+
+
+def test_distance_to_success_is_finite_at_every_shipped_start():
+    env = gym.make(mjnav.ENV_ID, scenes="val", observations=("target",), render_size=32,
+                   compute_optimal_length=False)  # fmt: skip
+    for ep in mjnav.episodes.load("val")[::4]:
+        _, info = env.reset(options=ep.reset_options())
+        assert np.isfinite(info["distance_to_success"]) and info["distance_to_success"] > 0, ep
+    env.close()

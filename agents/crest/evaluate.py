@@ -219,7 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--scenes",
         default=None,
-        help="training scenes for --split train without a checkpoint (split or comma-separated names)",
+        help="training scenes for --split train without a checkpoint (a split or names, a,b)",
     )
     p.add_argument(
         "--max-steps",
@@ -230,7 +230,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--size", type=int, default=None, help="render size for random/oracle (default 64)"
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the random agent")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random agent and --sample")
+    p.add_argument(
+        "--sample",
+        action="store_true",
+        help="sample actions from the policy instead of greedy (not the protocol; a diagnostic)",
+    )
+    p.add_argument(
+        "--threads", type=int, default=1, help="torch threads (default 1: batch-1 inference)"
+    )
     p.add_argument(
         "--json", dest="json_out", default=None, help="write the summary (and records) here"
     )
@@ -253,8 +261,12 @@ def main(argv: list[str] | None = None) -> int:
         print("error: --episodes must be >= 1", file=sys.stderr)
         return 2
 
+    import torch
+
     from agents.crest import checkpoint as ckpt
     from mjnav.metrics import format_table, summarize_by_kind
+
+    torch.set_num_threads(max(1, args.threads))
 
     doc = None
     if agent_kind == "checkpoint":
@@ -281,8 +293,9 @@ def main(argv: list[str] | None = None) -> int:
     if agent_kind == "checkpoint":
         from agents.crest.agent import load_agent
 
-        agent: Any = load_agent(args.checkpoint, env)
-        name = args.name or f"{doc['variant']} ({Path(args.checkpoint).name})"
+        torch.manual_seed(args.seed)
+        agent: Any = load_agent(args.checkpoint, env, deterministic=not args.sample)
+        name = args.name or f"{doc['variant']}{' sampled' if args.sample else ''}"
     elif agent_kind == "random":
         agent, name = _RandomAgent(args.seed), args.name or "random"
     else:
@@ -327,6 +340,7 @@ def main(argv: list[str] | None = None) -> int:
             "split": args.split,
             "agent": agent_kind,
             "name": name,
+            "greedy": not args.sample,
             "checkpoint": args.checkpoint,
             "max_steps": args.max_steps,
             "records": records,
