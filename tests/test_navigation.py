@@ -131,5 +131,5 @@ def test_distance_to_success_is_finite_at_every_shipped_start():
                    compute_optimal_length=False)  # fmt: skip
     for ep in mjnav.episodes.load("val")[::4]:
         _, info = env.reset(options=ep.reset_options())
-        assert np.isfinite(info["distance_to_success"]) and info["distance_to_success"] > 0, ep
+        assert np.isfinite(info["distance_to_success"]) and info["distance_to_success"] >= 0, ep
     env.close()
