@@ -12,40 +12,13 @@ import importlib.util
 import json
 import time
 from pathlib import Path
-from typing import Any
 
 import gymnasium as gym
 
-from mjnav.catalog import KINDS
-from mjnav.episodes import Episode, load
+from mjnav.episodes import load, run_episodes, spread
 from mjnav.metrics import format_table, summarize_by_kind
 
 DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
-
-
-def spread(episodes: list[Episode], n: int) -> list[Episode]:
-    """The first `n` episodes taken round-robin over scene kinds (a fair small sample)."""
-    by_kind = {k: [e for e in episodes if e.scene.startswith(k)] for k in KINDS}
-    out: list[Episode] = []
-    i = 0
-    while len(out) < n and any(i < len(v) for v in by_kind.values()):
-        out += [v[i] for v in by_kind.values() if i < len(v)][: n - len(out)]
-        i += 1
-    return out
-
-
-def run_episodes(env: gym.Env, agent: Any, episodes: list[Episode]) -> list[dict[str, Any]]:
-    """Play `episodes` with `agent` and return their final infos."""
-    records = []
-    for ep in episodes:
-        obs, info = env.reset(options=ep.reset_options())
-        agent.reset()
-        done = False
-        while not done:
-            obs, _, term, trunc, info = env.step(agent.act(obs, info))
-            done = term or trunc
-        records.append(dict(info))
-    return records
 
 
 def run_demo(out: Path, *, episodes: int = 20) -> int:

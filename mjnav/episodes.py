@@ -13,12 +13,15 @@ import hashlib
 import json
 import os
 import tempfile
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
+
 from mjnav.catalog import KINDS
-from mjnav.layout import SPLIT_RANGES
+from mjnav.layout import SPLIT_RANGES, parse_name
 
 #: Episodes per scene kind in the shipped val and test lists.
 EPISODES_PER_KIND = 250
@@ -64,9 +67,10 @@ def generate(
     scenes: list[str] | None = None,
     indices: range | None = None,
 ) -> list[Episode]:
-    """Generate the episode list of a split: `per_kind` episodes per kind, spread over its scenes.
+    """Generate an episode list: `per_kind` episodes per scene kind, spread over its scenes.
 
-    Episode ``i`` of a scene depends only on (seed, split, scene, i), so any part of a list can be
+    The scenes are the split's, or the given `scenes` (e.g. the ones a run trained on). Episode
+    ``i`` of a scene depends only on (seed, split, scene, i), so any part of a list can be
     regenerated on its own (``scenes`` and ``indices`` select that part).
     """
     from mjnav.env import ObjectNavEnv
@@ -75,13 +79,12 @@ def generate(
     if split not in SPLIT_RANGES:
         raise ValueError(f"unknown split {split!r}; valid: {sorted(SPLIT_RANGES)}")
     out: list[Episode] = []
-    env = ObjectNavEnv(scenes=split, observations=("target",), scene_cache_size=1)
+    pool = names(split) if scenes is None else list(scenes)
+    env = ObjectNavEnv(scenes=pool, observations=("target",), scene_cache_size=1)
     try:
         for kind in KINDS:
-            kind_scenes = names(split, kind)
+            kind_scenes = [s for s in pool if parse_name(s)[0] == kind]
             for k, scene in enumerate(kind_scenes):
-                if scenes is not None and scene not in scenes:
-                    continue
                 # Spread per_kind over the kind's scenes; earlier scenes take the remainder.
                 count = per_kind // len(kind_scenes) + (1 if k < per_kind % len(kind_scenes) else 0)
                 for i in indices if indices is not None else range(count):
@@ -146,6 +149,62 @@ def save(
         f.write("\n")
     os.replace(tmp, path)
     return path
+
+
+def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:
+    """The first ``n`` episodes, interleaving the kinds' sub-lists round-robin (all if None)."""
+    if n is None or n >= len(episodes):
+        return list(episodes)
+    groups: dict[str, list[Any]] = {}
+    for e in episodes:
+        groups.setdefault(parse_name(e.scene)[0], []).append(e)
+    out: list[Any] = []
+    i = 0
+    while len(out) < n:
+        for g in groups.values():
+            if i < len(g) and len(out) < n:
+                out.append(g[i])
+        i += 1
+    return out
+
+
+def run_episodes(
+    env: gym.Env,
+    agent: Any,
+    episodes: Sequence[Any],
+    *,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """Replay ``episodes`` with ``agent`` (``reset()``, ``act(obs, info)``); one record each.
+
+    Episodes run grouped by scene (each scene compiles once); records keep the list's order.
+    """
+    order = sorted(range(len(episodes)), key=lambda i: episodes[i].scene)
+    records: list[dict[str, Any] | None] = [None] * len(episodes)
+    for i in order:
+        ep = episodes[i]
+        obs, info = env.reset(options=ep.reset_options())
+        agent.reset()
+        ret = 0.0
+        while True:
+            obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
+            ret += float(reward)
+            if terminated or truncated:
+                break
+        rec = {
+            "episode_id": ep.episode_id,
+            "scene": ep.scene,
+            "target": ep.target,
+            "success": bool(info["success"]),
+            "episode_length": int(info["episode_length"]),
+            "optimal_length": int(ep.optimal_length),
+            "distance_to_success": float(info["distance_to_success"]),
+            "return": ret,
+        }
+        records[i] = rec
+        if progress is not None:
+            progress(rec)
+    return [r for r in records if r is not None]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -13,6 +13,7 @@ pytest.importorskip("torch")
 import mjnav  # noqa: F401 - registers the env
 from agents.crest import evaluate, train
 from agents.crest.agent import load_agent
+from mjnav.episodes import spread
 
 KEYS = {"success", "spl", "success_l5", "spl_l5", "dts", "episodes", "per_kind"}
 
@@ -71,7 +72,7 @@ class _Ep:
 def test_spread_interleaves_kinds_in_list_order():
     eps = [_Ep("kitchen_21", i) for i in range(5)] + [_Ep("bathroom_21", i) for i in range(2)]
     eps += [_Ep("bedroom_22", i) for i in range(3)]
-    got = [(e.scene.split("_")[0], e.i) for e in evaluate.spread(eps, 7)]
+    got = [(e.scene.split("_")[0], e.i) for e in spread(eps, 7)]
     assert got == [
         ("kitchen", 0),
         ("bathroom", 0),
@@ -81,7 +82,7 @@ def test_spread_interleaves_kinds_in_list_order():
         ("bedroom", 1),
         ("kitchen", 2),
     ]
-    assert evaluate.spread(eps, None) == eps and evaluate.spread(eps, 100) == eps
+    assert spread(eps, None) == eps and spread(eps, 100) == eps
 
 
 def test_train_split_sample_is_fixed_and_uses_the_training_scenes():

@@ -10,17 +10,19 @@ interleaved round-robin, so N = 40 gives 10 per kind.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import json
 import math
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+
+from mjnav.episodes import generate, run_episodes, spread
+from mjnav.oracle import RandomAgent
 
 #: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
 TRAIN_SAMPLE_SEED = 7
@@ -30,62 +32,6 @@ def _kind(scene: str) -> str:
     from mjnav.layout import parse_name
 
     return parse_name(scene)[0]
-
-
-def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:
-    """The first ``n`` episodes, interleaving the kinds' sub-lists round-robin (all if None)."""
-    if n is None or n >= len(episodes):
-        return list(episodes)
-    groups: dict[str, list[Any]] = {}
-    for e in episodes:
-        groups.setdefault(_kind(e.scene), []).append(e)
-    out: list[Any] = []
-    i = 0
-    while len(out) < n:
-        for g in groups.values():
-            if i < len(g) and len(out) < n:
-                out.append(g[i])
-        i += 1
-    return out
-
-
-def train_episodes(
-    scenes: Sequence[str], *, per_kind: int = 250, seed: int = TRAIN_SAMPLE_SEED
-) -> list[Any]:
-    """A fixed sample of episodes in the given (training) scenes: ``per_kind`` per scene kind.
-
-    Episode ``i`` of a scene is ``env.reset(seed=hash(seed, scene, i))``, so the list depends only
-    on the scenes, ``seed`` and ``per_kind``.
-    """
-    from mjnav.env import ObjectNavEnv
-    from mjnav.episodes import Episode
-
-    by_kind: dict[str, list[str]] = {}
-    for s in scenes:
-        by_kind.setdefault(_kind(s), []).append(s)
-    out: list[Any] = []
-    env = ObjectNavEnv(scenes=list(scenes), observations=("target",), scene_cache_size=1)
-    try:
-        for kind_scenes in by_kind.values():
-            for k, scene in enumerate(kind_scenes):
-                count = per_kind // len(kind_scenes) + (1 if k < per_kind % len(kind_scenes) else 0)
-                for i in range(count):
-                    digest = hashlib.sha256(f"{seed}/train/{scene}/{i}".encode()).digest()
-                    _, info = env.reset(
-                        seed=int.from_bytes(digest[:4], "little"), options={"scene": scene}
-                    )
-                    out.append(
-                        Episode(
-                            episode_id=f"train/{scene}/{i}",
-                            scene=scene,
-                            target=info["target_name"],
-                            start_pose=tuple(float(v) for v in info["pose"]),
-                            optimal_length=int(info["optimal_length"]),
-                        )
-                    )
-    finally:
-        env.close()
-    return out
 
 
 def episode_list(
@@ -110,7 +56,10 @@ def episode_list(
         )
         kinds = {_kind(s) for s in names}
         per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
-        return spread(train_episodes(names, per_kind=min(per_kind, 250)), n)
+        sample = generate(
+            "train", per_kind=min(per_kind, 250), seed=TRAIN_SAMPLE_SEED, scenes=names
+        )
+        return spread(sample, n)
     if split not in ("val", "test"):
         raise ValueError(f"unknown split {split!r}; valid: train, val, test")
     try:
@@ -123,45 +72,6 @@ def episode_list(
         )
         eps = mjnav.episodes.generate(split, per_kind=per_kind)
     return spread(eps, n)
-
-
-def run_episodes(
-    env: gym.Env,
-    agent: Any,
-    episodes: Sequence[Any],
-    *,
-    progress: Callable[[dict[str, Any]], None] | None = None,
-) -> list[dict[str, Any]]:
-    """Replay ``episodes`` with ``agent`` (``reset()``, ``act(obs, info)``); one record each.
-
-    Episodes run grouped by scene (each scene compiles once); records keep the list's order.
-    """
-    order = sorted(range(len(episodes)), key=lambda i: episodes[i].scene)
-    records: list[dict[str, Any] | None] = [None] * len(episodes)
-    for i in order:
-        ep = episodes[i]
-        obs, info = env.reset(options=ep.reset_options())
-        agent.reset()
-        ret = 0.0
-        while True:
-            obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
-            ret += float(reward)
-            if terminated or truncated:
-                break
-        rec = {
-            "episode_id": ep.episode_id,
-            "scene": ep.scene,
-            "target": ep.target,
-            "success": bool(info["success"]),
-            "episode_length": int(info["episode_length"]),
-            "optimal_length": int(ep.optimal_length),
-            "distance_to_success": float(info["distance_to_success"]),
-            "return": ret,
-        }
-        records[i] = rec
-        if progress is not None:
-            progress(rec)
-    return [r for r in records if r is not None]
 
 
 def make_eval_env(
@@ -179,21 +89,6 @@ def make_eval_env(
         compute_optimal_length=False,
         disable_env_checker=True,
     )
-
-
-class _RandomAgent:
-    """Uniform over the 6 actions, DONE included (the random row)."""
-
-    def __init__(self, seed: int) -> None:
-        import numpy as np
-
-        self.rng = np.random.default_rng(seed)
-
-    def reset(self) -> None:
-        """Nothing to forget."""
-
-    def act(self, obs: Any = None, info: Any = None) -> int:
-        return int(self.rng.integers(6))
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -297,7 +192,7 @@ def main(argv: list[str] | None = None) -> int:
         agent: Any = load_agent(args.checkpoint, env, deterministic=not args.sample)
         name = args.name or f"{doc['variant']}{' sampled' if args.sample else ''}"
     elif agent_kind == "random":
-        agent, name = _RandomAgent(args.seed), args.name or "random"
+        agent, name = RandomAgent(seed=args.seed), args.name or "random"
     else:
         import mjnav
 
