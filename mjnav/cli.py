@@ -94,7 +94,7 @@ def _demo(args: argparse.Namespace) -> int:
     """The main job for newcomers: pictures of a few scenes and reference agents' scores."""
     from mjnav.demo import run_demo
 
-    return run_demo(Path(args.out), episodes=args.episodes)
+    return run_demo(Path(args.out), episodes=args.episodes, train_minutes=args.train_minutes)
 
 
 def _handoff(command: str, argv: list[str]) -> int:
@@ -139,6 +139,9 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--out", default="runs/demo")
     demo.add_argument(
         "--episodes", type=int, default=20, help="evaluation episodes per reference agent"
+    )
+    demo.add_argument(
+        "--train-minutes", type=float, default=5.0, help="CResT training time (0 skips it)"
     )
     for name, (_, extra, help_) in _HANDOFFS.items():
         needs = f"needs mjnav[{extra}]; " if extra else ""

@@ -21,7 +21,7 @@ from mjnav.metrics import format_table, summarize_by_kind
 DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
 
 
-def run_demo(out: Path, *, episodes: int = 20) -> int:
+def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> int:
     """Write pictures, the reference table and (if installed) recordings and a trained agent."""
     from mjnav.gallery import contact_sheet
     from mjnav.oracle import RandomAgent, ShortestPathAgent
@@ -42,7 +42,7 @@ def run_demo(out: Path, *, episodes: int = 20) -> int:
     )
     rows = {}
     for name, agent in (
-        ("Random", RandomAgent(0)),
+        ("Random", RandomAgent(seed=0)),
         ("Oracle (shortest path)", ShortestPathAgent(env)),
     ):
         rows[name] = summarize_by_kind(run_episodes(env, agent, eps))
@@ -58,7 +58,7 @@ def run_demo(out: Path, *, episodes: int = 20) -> int:
         print("[3/4] recording 2 oracle and 2 random episodes to Rerun")
         from viz.record import main as record
 
-        rrd = out / "episodes.rrd"
+        rrd = out / "random.rrd"
         record(
             [
                 "--scenes",
@@ -68,7 +68,7 @@ def run_demo(out: Path, *, episodes: int = 20) -> int:
                 "--episodes",
                 "2",
                 "--out",
-                str(out / "oracle.rrd"),
+                str(out / "episodes.rrd"),
                 "--size",
                 "128",
                 "--quiet",
@@ -91,19 +91,39 @@ def run_demo(out: Path, *, episodes: int = 20) -> int:
                 "1",
             ]
         )
-        report += ["", f"Recordings: `rerun {out / 'oracle.rrd'}` and `rerun {rrd}`"]
-        print(f"      open with: rerun {out / 'oracle.rrd'}   (and rerun {rrd})")
+        report += [
+            "",
+            f"Recordings: `rerun {out / 'episodes.rrd'}` (oracle), `rerun {rrd}` (random)",
+        ]
+        print(f"      open with: rerun {out / 'episodes.rrd'}   (random agent: rerun {rrd})")
     else:
         print("[3/4] skipped Rerun recordings (pip install 'mjnav[viz]')")
 
-    if (
-        importlib.util.find_spec("torch") is not None
-        and importlib.util.find_spec("agents.crest.train") is not None
-    ):
-        print("[4/4] training the quick preset briefly")
+    has_agent = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("agents")
+    if train_minutes > 0 and has_agent:
+        print(f"[4/4] training CResT's quick preset for {train_minutes:g} min, then evaluating it")
+        from agents.crest.evaluate import main as evaluate
         from agents.crest.train import quick_demo
 
-        report += ["", quick_demo(out / "crest_quick")]
+        ckpt = quick_demo(out / "crest_quick", minutes=train_minutes, quiet=True)
+        result = out / "crest_quick_eval.json"
+        evaluate(["--checkpoint", str(ckpt), "--split", "train", "--episodes", "40",
+                  "--max-steps", "50", "--json", str(result), "--quiet"])  # fmt: skip
+        report += [
+            "",
+            f"CResT quick preset: checkpoint {ckpt}, greedy eval on its training scenes {result}",
+            f"learning curve: python -m agents.crest.curves {out / 'crest_quick'}",
+        ]
+        if importlib.util.find_spec("rerun") is not None:
+            from viz.record import main as record
+
+            rrd = out / "crest_quick.rrd"
+            record(["--scenes", "bathroom_07", "--agent", f"checkpoint:{ckpt}", "--episodes", "2",
+                    "--size", "64", "--max-steps", "50", "--out", str(rrd), "--quiet"])  # fmt: skip
+            report.append(f"its episodes: rerun {rrd}")
+            print(f"      its episodes: rerun {rrd}")
+    elif train_minutes <= 0:
+        print("[4/4] skipped training (--train-minutes 0)")
     else:
         print("[4/4] skipped training (pip install 'mjnav[agent]')")
 

@@ -54,7 +54,7 @@ class RandomAgent:
         seed: Seed of the generator (None: fresh entropy).
     """
 
-    def __init__(self, n_actions: int = len(Action), seed: int | None = None):
+    def __init__(self, n_actions: int = len(Action), *, seed: int | None = None):
         self.n = n_actions
         self.rng = np.random.default_rng(seed)
 

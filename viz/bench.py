@@ -23,7 +23,7 @@ from viz.wrapper import RerunRecorder
 
 def _run(env: gym.Env, steps: int, seed: int) -> int:
     # No DONE: episodes run to the step limit, so per-step costs dominate per-episode ones.
-    agent = RandomAgent(env.action_space.n - 1, seed)
+    agent = RandomAgent(env.action_space.n - 1, seed=seed)
     obs, info = env.reset(seed=seed)
     done = 0
     while done < steps:

@@ -26,7 +26,7 @@ def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
         ImportError: when ``checkpoint:`` is used but the CResT agent code is unavailable.
     """
     if spec == "random":
-        return mjnav.RandomAgent(env.action_space.n, seed)
+        return mjnav.RandomAgent(env.action_space.n, seed=seed)
     if spec == "oracle":
         return mjnav.ShortestPathAgent(env)
     if spec.startswith("checkpoint:"):
