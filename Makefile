@@ -6,7 +6,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.mjnav-installed
 export MUJOCO_GL ?= egl
 
-.PHONY: setup demo test test-all lint format bench clean
+.PHONY: setup demo test test-all lint format train bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -32,6 +32,9 @@ lint: $(STAMP)
 format: $(STAMP)
 	$(BIN)/ruff check --fix .
 	$(BIN)/ruff format .
+
+train: $(STAMP)  ## CResT, quick preset (agents/crest/README.md; docs/results.md)
+	$(BIN)/mjnav train --preset quick --variant crest --out runs/quick-crest
 
 bench: $(STAMP)  ## env speed vs the raw renderer and Miniworld (docs/performance.md)
 	$(BIN)/python -m pip install -q 'miniworld>=2.1'
