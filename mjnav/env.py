@@ -117,9 +117,9 @@ class ObjectNavEnv(gym.Env):
             world = World(name, self.config.render_size)
             self._worlds[name] = world
             while len(self._worlds) > self.config.scene_cache_size:
+                # The oldest goes (never the new one); frees its GL context now, not at GC.
                 _, old = self._worlds.popitem(last=False)
-                if old is not self._world:
-                    old.close()
+                old.close()
         self._worlds.move_to_end(name)
         return world
 

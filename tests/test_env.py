@@ -355,3 +355,17 @@ def test_observation_cache_gives_identical_outputs():
         assert not np.shares_memory(prev[0]["rgb"], nxt[0]["rgb"])
     with pytest.raises(ValueError, match="obs_cache_size"):
         make(obs_cache_size=-1)
+
+
+def test_scene_cache_evicts_and_rebuilds():
+    env = make(scenes=["bathroom_01", "bathroom_02", "bathroom_03"], scene_cache_size=1,
+               compute_optimal_length=False)  # fmt: skip
+    seen = set()
+    for seed in range(6):
+        _, info = env.reset(seed=seed)
+        obs, *_ = env.step(Action.ROTATE_LEFT)
+        seen.add(info["scene"])
+        assert obs["rgb"].std() > 5
+        assert len(env.unwrapped._worlds) == 1
+    assert len(seen) >= 2
+    env.close()
