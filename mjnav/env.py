@@ -231,13 +231,10 @@ class ObjectNavEnv(gym.Env):
             if self._success:
                 reward = self.config.success_reward
         self._last_success = ok
-        limit = self._step_limit(world)
+        limit = self.config.step_limit or DEFAULT_MAX_STEPS[world.scene.kind]
         truncated = not terminated and self._steps >= limit
         self._done = terminated or truncated
         return self._observe(), float(reward), terminated, truncated, self._info()
-
-    def _step_limit(self, world: World) -> int:
-        return self.config.step_limit or DEFAULT_MAX_STEPS[world.scene.kind]
 
     def render(self) -> np.ndarray | None:
         """Top-down view of the room with the agent (``render_mode="rgb_array"``)."""

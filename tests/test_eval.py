@@ -95,51 +95,24 @@ def test_train_split_sample_is_fixed_and_uses_the_training_scenes():
         evaluate.episode_list("train", 4)
 
 
+def _reference_eval(agent: str, out) -> dict:
+    """`mjnav eval --agent AGENT` on 4 val episodes; returns the JSON it wrote."""
+    argv = ["--agent", agent, "--split", "val", "--episodes", "4", "--json", str(out), "--quiet"]
+    assert evaluate.main(argv) == 0
+    return json.loads(out.read_text())
+
+
 def test_oracle_eval_succeeds_everywhere_and_writes_the_json(tmp_path, capsys):
-    out = tmp_path / "oracle.json"
-    assert (
-        evaluate.main(
-            [
-                "--agent",
-                "oracle",
-                "--split",
-                "val",
-                "--episodes",
-                "4",
-                "--json",
-                str(out),
-                "--quiet",
-            ]
-        )
-        == 0
-    )
+    doc = _reference_eval("oracle", tmp_path / "oracle.json")
     table = capsys.readouterr().out
     assert "Success(L>=5)" in table and "oracle" in table
-    doc = json.loads(out.read_text())
     assert set(doc) >= KEYS and doc["episodes"] == 4
     assert doc["success"] == 1.0 and doc["spl"] == pytest.approx(1.0)
     assert len(doc["per_kind"]) == 4 and len(doc["records"]) == 4
 
 
 def test_random_eval_json_keys(tmp_path):
-    out = tmp_path / "random.json"
-    assert (
-        evaluate.main(
-            [
-                "--agent",
-                "random",
-                "--split",
-                "val",
-                "--episodes",
-                "4",
-                "--json",
-                str(out),
-                "--quiet",
-            ]
-        )
-        == 0
-    )
-    doc = json.loads(out.read_text())
+    doc = _reference_eval("random", tmp_path / "random.json")
     assert set(doc) >= KEYS and doc["episodes"] == 4 and 0.0 <= doc["success"] <= 1.0
 
 

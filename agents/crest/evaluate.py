@@ -22,16 +22,11 @@ from typing import Any
 import gymnasium as gym
 
 from mjnav.episodes import generate, run_episodes, spread
+from mjnav.layout import parse_name
 from mjnav.oracle import RandomAgent
 
 #: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
 TRAIN_SAMPLE_SEED = 7
-
-
-def _kind(scene: str) -> str:
-    from mjnav.layout import parse_name
-
-    return parse_name(scene)[0]
 
 
 def episode_list(
@@ -54,7 +49,7 @@ def episode_list(
         names = resolve_scenes(
             list(train_scenes) if not isinstance(train_scenes, str) else train_scenes
         )
-        kinds = {_kind(s) for s in names}
+        kinds = {parse_name(s)[0] for s in names}
         per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
         sample = generate(
             "train", per_kind=min(per_kind, 250), seed=TRAIN_SAMPLE_SEED, scenes=names
