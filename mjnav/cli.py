@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
 import sys
 from pathlib import Path
 
@@ -111,6 +112,8 @@ def _handoff(command: str, argv: list[str]) -> int:
             file=sys.stderr,
         )
         return 2
+    if "prog" in inspect.signature(mod.main).parameters:  # usage and help say "mjnav train"
+        return int(mod.main(argv, prog=f"mjnav {command}") or 0)
     return int(mod.main(argv) or 0)
 
 

@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import mujoco
+import pytest
 from PIL import Image
 
 from mjnav.cli import main
@@ -46,3 +47,11 @@ def test_scenes_check(capsys):
     assert main(["scenes", "check", "--split", "test", "--kind", "bathroom", "--size", "32"]) == 0
     out = capsys.readouterr().out
     assert out.startswith("5 scenes: build") and "every target instance is visible" in out
+
+
+def test_train_and_eval_help_name_the_mjnav_command(capsys):
+    for command in ("train", "eval"):
+        with pytest.raises(SystemExit) as exit_info:
+            main([command, "--help"])
+        assert exit_info.value.code == 0
+        assert capsys.readouterr().out.startswith(f"usage: mjnav {command} ")

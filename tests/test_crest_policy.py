@@ -203,3 +203,33 @@ def test_frozen_backbone_gets_no_gradient_and_stays_in_eval():
     value.sum().backward()
     assert all(p.grad is None for p in backbone.parameters())
     assert policy.encoder.global_feature.conv.weight.grad is not None
+
+
+@pytest.mark.parametrize("variant", ["crest", "vtnet"])
+def test_target_shortcut_feeds_the_target_row_to_the_lstm(variant):
+    policy = _light(variant, num_layers=1, target_shortcut=16)
+    plain = _light(variant, num_layers=1)
+    assert policy.head.lstm.input_size == plain.head.lstm.input_size + 16
+    policy.eval()
+    obs = random_obs(observation_space(64), (2,))
+    obs["target"] = np.array([3, 7])
+    det = np.random.default_rng(0).random((2, 22, 6)).astype(np.float32)
+    obs["detections"] = det
+    feats = policy.encode(obs)
+    # The extra columns are the shortcut of exactly the target's row, detections[b, target[b]].
+    expected = policy.target_shortcut(torch.as_tensor(det[[0, 1], [3, 7]]))
+    torch.testing.assert_close(feats[:, -16:], expected)
+    logits, _, _ = policy(obs, policy.initial_state(2))
+    logits.logsumexp(-1).sum().backward()
+    grad = policy.target_shortcut[0].weight.grad
+    assert grad is not None and grad.abs().sum() > 0
+
+
+def test_target_shortcut_on_savn_reads_the_detections():
+    policy = _light("savn", target_shortcut=8)
+    assert "detections" in policy.obs_keys
+    assert "detections" not in _light("savn").obs_keys
+    policy.train()
+    _fwd_bwd(policy, 64)
+    with pytest.raises(ValueError, match="target_shortcut must be an int >= 0"):
+        _light("crest", target_shortcut=-1)

@@ -6,6 +6,7 @@ import json
 from dataclasses import dataclass
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 pytest.importorskip("torch")
@@ -185,3 +186,23 @@ def test_load_agent_acts_greedily_and_resizes_images(tiny_checkpoint):
             load_agent(tiny_checkpoint, small)
     finally:
         small.close()
+
+
+def test_greedy_profile_splits_the_policy_by_success_states(tiny_checkpoint):
+    from agents.crest.probe_done import greedy_profile
+
+    prof = greedy_profile(str(tiny_checkpoint), episodes=2, max_steps=10)
+    n = prof["success_states"] + prof["other_states"]
+    assert 2 <= n <= 20 and int(prof["action_counts"].sum()) == n
+    for key in ("success_probs", "other_probs"):
+        probs = prof[key]
+        assert probs.shape == (6,)
+        assert np.isnan(probs).all() or probs.sum() == pytest.approx(1.0, abs=1e-5)
+
+
+def test_probe_collects_labelled_random_walk_states():
+    from agents.crest.probe_done import collect
+
+    data = collect(30, seed=0, render_size=32, scenes=["bathroom_07"])
+    assert data["rgb"].shape == (30, 32, 32, 3) and data["detections"].shape == (30, 22, 6)
+    assert data["label"].dtype == bool and data["target"].shape == (30,)

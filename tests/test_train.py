@@ -135,6 +135,20 @@ def test_every_variant_trains_a_few_updates(tmp_path, variant):
     assert (out / "metrics.jsonl").read_text().count("\n") == 2
 
 
+def test_lr_decays_linearly_over_the_step_budget(tmp_path):
+    out = tmp_path / "decay"
+    assert presets.QUICK.lr_decay
+    argv = [*TINY, "--out", str(out), "--total-steps", "64", "--lr", "0.001"]
+    assert train.main(argv) == 0
+    lrs = [float(r["lr"]) for r in _log_rows(out)]  # 16 steps per update: 0, 16, 32, 48 done
+    assert lrs == pytest.approx([1e-3, 7.5e-4, 5e-4, 2.5e-4])
+    out2 = tmp_path / "flat"
+    assert train.main([*TINY, "--out", str(out2), "--total-steps", "32", "--lr-decay", "no"]) == 0
+    assert {float(r["lr"]) for r in _log_rows(out2)} == {presets.QUICK.lr}
+    with pytest.raises(ValueError, match="lr_decay decays over the budget"):
+        presets.resolve("quick", {"total_steps": None})
+
+
 def test_random_variant_is_refused_with_a_pointer_to_evaluate(tmp_path, capsys):
     assert train.main([*TINY, "--variant", "random", "--out", str(tmp_path / "r")]) == 2
     assert "--agent random" in capsys.readouterr().err

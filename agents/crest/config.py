@@ -130,6 +130,14 @@ class CrestConfig:
     savn_channels: int = 64
     """SAVN baseline: width of the 1x1-conv image, target and fused maps (SAVN 64)."""
 
+    target_shortcut: int = 0
+    """Width of a direct path from the target's own detection row to the LSTM input:
+    ``ReLU(Linear(row -> width))`` of ``detections[target]``, concatenated to the state
+    representation. 0 = off, as in the paper. Not in the paper: the ``quick`` CPU preset turns
+    it on (64) because at ~1/1000 of the paper's budget the transformers do not learn to route
+    the target's row to the policy in time (``docs/results.md``). Needs ``detections``, so it is
+    not available for ``savn``."""
+
     appearance_key: str = "detection_features"
     """Observation key of per-category appearance features of a learned detector, shape
     (categories, A). Used by the local embedding when the space has it; the ground-truth
@@ -168,6 +176,14 @@ class CrestConfig:
             _positive_int("global_grid", self.global_grid)
         if self.critic_hidden is not None:
             _positive_int("critic_hidden", self.critic_hidden)
+        if (
+            isinstance(self.target_shortcut, bool)
+            or not isinstance(self.target_shortcut, int)
+            or self.target_shortcut < 0
+        ):
+            raise ValueError(
+                f"target_shortcut must be an int >= 0 (0 = off), got {self.target_shortcut!r}"
+            )
         if self.backbone_weights is not None and not isinstance(self.backbone_weights, str):
             raise ValueError(
                 f"backbone_weights must be a path string or None, got {self.backbone_weights!r}"

@@ -86,9 +86,10 @@ def make_eval_env(
     )
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(prog: str = "python -m agents.crest.evaluate") -> argparse.ArgumentParser:
+    """The argument parser; ``prog`` is the name shown in usage and help."""
     p = argparse.ArgumentParser(
-        prog="python -m agents.crest.evaluate",
+        prog=prog,
         description="Evaluate a CResT checkpoint (greedy) or a reference agent on a fixed "
         "episode list; prints the paper's Table 1 layout overall and per scene kind.",
     )
@@ -137,9 +138,9 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the status."""
-    args = build_parser().parse_args(argv)
+    args = (build_parser(prog) if prog else build_parser()).parse_args(argv)
     agent_kind = args.agent or ("checkpoint" if args.checkpoint else None)
     if agent_kind is None:
         print("error: give --checkpoint PATH or --agent random|oracle", file=sys.stderr)

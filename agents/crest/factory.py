@@ -88,7 +88,8 @@ def _space_info(config: CrestConfig, observation_space: Any, action_space: Any) 
     if config.architecture == "random":
         return SpaceInfo((0, 0), 0, 0, 0, num_actions)
 
-    needed = ["rgb", "target"] + (["detections"] if config.architecture != "savn" else [])
+    uses_rows = config.architecture != "savn" or config.target_shortcut > 0
+    needed = ["rgb", "target"] + (["detections"] if uses_rows else [])
     missing = [k for k in needed if k not in observation_space.spaces]
     if missing:
         raise ValueError(
@@ -105,7 +106,7 @@ def _space_info(config: CrestConfig, observation_space: Any, action_space: Any) 
     n_cat = int(target.n)
     row_dim = 0
     appearance_dim = 0
-    if config.architecture != "savn":
+    if uses_rows:
         det = observation_space["detections"]
         if not isinstance(det, spaces.Box) or len(det.shape) != 2 or det.shape[0] != n_cat:
             raise ValueError(
@@ -114,7 +115,7 @@ def _space_info(config: CrestConfig, observation_space: Any, action_space: Any) 
             )
         row_dim = int(det.shape[1])
         app = observation_space.spaces.get(config.appearance_key)
-        if app is not None:
+        if app is not None and config.architecture != "savn":
             if not isinstance(app, spaces.Box) or len(app.shape) != 2 or app.shape[0] != n_cat:
                 raise ValueError(
                     f"{config.appearance_key!r} must be a Box of shape ({n_cat}, A), got {app!r}"
@@ -151,6 +152,8 @@ def build_policy(
     if config.architecture == "savn":
         encoder: Any = SAVNVisualEncoder(config, info.image_size, info.num_categories)
         keys: tuple[str, ...] = ("rgb", "target")
+        if config.target_shortcut:
+            keys += ("detections",)
     else:
         encoder = TransformerVisualEncoder(
             config, info.image_size, info.num_categories, info.row_dim, info.appearance_dim
@@ -158,7 +161,7 @@ def build_policy(
         keys = ("rgb", "target", "detections")
         if info.appearance_dim:
             keys += (config.appearance_key,)
-    return CrestPolicy(config, encoder, info.num_actions, keys, variant)
+    return CrestPolicy(config, encoder, info.num_actions, keys, variant, row_dim=info.row_dim)
 
 
 def make_policy(

@@ -115,6 +115,7 @@ class NavigationHead(nn.Module):
         lstm_layers: int = 2,
         critic_hidden: int | None = 64,
         prev_action_input: str = "probs",
+        extra_dim: int = 0,
     ) -> None:
         """Build the head.
 
@@ -129,6 +130,9 @@ class NavigationHead(nn.Module):
             lstm_layers: LSTM layers.
             critic_hidden: Hidden width of the critic, or ``None`` for a single Linear.
             prev_action_input: ``"probs"`` or ``"onehot"``.
+            extra_dim: Width of features concatenated to the state representation before the
+                LSTM (the target shortcut); ``unroll`` takes ``feats`` of width
+                ``state_dim + extra_dim``.
         """
         super().__init__()
         layers: list[nn.Module] = []
@@ -143,7 +147,7 @@ class NavigationHead(nn.Module):
         self.num_actions = num_actions
         self.prev_action_input = prev_action_input
         self.embed_action = nn.Linear(num_actions, action_embed_dim)
-        self.lstm = nn.LSTM(self.state_dim + action_embed_dim, lstm_hidden, lstm_layers)
+        self.lstm = nn.LSTM(self.state_dim + extra_dim + action_embed_dim, lstm_hidden, lstm_layers)
         self.actor = nn.Linear(lstm_hidden, num_actions)
         # VTNet's critic: two Linears with no nonlinearity between them.
         if critic_hidden is None:
@@ -186,7 +190,7 @@ class NavigationHead(nn.Module):
         """Step the LSTM through a sequence.
 
         Args:
-            feats: State representations [T, B, state_dim].
+            feats: State representations [T, B, state_dim + extra_dim].
             state: State before step 0.
             episode_start: [T, B] bool; where set, the state is zeroed before that step.
             prev_action: [T, B] actions taken just before each step (``"onehot"`` only).
@@ -373,6 +377,7 @@ class CrestPolicy(RecurrentPolicy):
         num_actions: int,
         obs_keys: tuple[str, ...],
         variant: str = "custom",
+        row_dim: int = 6,
     ) -> None:
         """Assemble the policy (use ``agents.crest.make_policy`` rather than this).
 
@@ -383,6 +388,7 @@ class CrestPolicy(RecurrentPolicy):
             num_actions: Size of the action space.
             obs_keys: Observation keys the encoder reads.
             variant: Name of the variant (for logs and checkpoints).
+            row_dim: Width of a detection row (read by ``config.target_shortcut``).
         """
         super().__init__()
         self.config = config
@@ -401,15 +407,31 @@ class CrestPolicy(RecurrentPolicy):
             lstm_layers=config.lstm_layers,
             critic_hidden=config.critic_hidden,
             prev_action_input=config.prev_action_input,
+            extra_dim=config.target_shortcut,
         )
+        self.target_shortcut: nn.Module | None = None
+        if config.target_shortcut:
+            if "detections" not in obs_keys:
+                raise ValueError("target_shortcut needs the 'detections' observation")
+            self.target_shortcut = nn.Sequential(
+                nn.Linear(row_dim, config.target_shortcut), nn.ReLU()
+            )
 
     def initial_state(self, batch_size: int) -> RecurrentState:
         """Zero LSTM state and previous-action probabilities for ``batch_size`` envs."""
         return self.head.initial_state(batch_size, self.device)
 
     def encode(self, obs: Mapping[str, Any]) -> Tensor:
-        """State representations [N, state_dim] of a flat batch of observations [N, ...]."""
-        return self.head.embed_state(self.encoder(self.obs_to_tensors(obs)))
+        """LSTM inputs but the action, [N, state_dim + extra_dim], of observations [N, ...]."""
+        return self._features(self.obs_to_tensors(obs))
+
+    def _features(self, flat: Mapping[str, Tensor]) -> Tensor:
+        feats = self.head.embed_state(self.encoder(flat))
+        if self.target_shortcut is None:
+            return feats
+        det, target = flat["detections"], flat["target"].long()
+        row = det[torch.arange(det.shape[0], device=det.device), target]
+        return torch.cat((feats, self.target_shortcut(row)), dim=-1)
 
     def forward_sequence(
         self,
@@ -422,7 +444,7 @@ class CrestPolicy(RecurrentPolicy):
         tensors = self.obs_to_tensors(obs)
         T, B = tensors["rgb"].shape[:2]
         flat = {k: v.reshape(T * B, *v.shape[2:]) for k, v in tensors.items()}
-        feats = self.head.embed_state(self.encoder(flat)).reshape(T, B, -1)
+        feats = self._features(flat).reshape(T, B, -1)
         es = self._episode_start(episode_start, (T, B))
         pa = None if prev_action is None else torch.as_tensor(prev_action, device=self.device)
         return self.head.unroll(feats, state, es, pa)

@@ -20,6 +20,7 @@ QUICK_SCENES: tuple[str, ...] = ("bathroom_07", "bathroom_13", "bedroom_20", "ki
 #: About 2 M parameters and ~2 ms per sample forward+backward at 64 px on this CPU, 15x cheaper
 #: than the paper's network.
 QUICK_MODEL: dict[str, Any] = {
+    "target_shortcut": 64,
     "backbone": "light",
     "num_layers": 1,
     "d_model": 64,
@@ -62,6 +63,11 @@ class TrainConfig:
     total_episodes: int | None = _f(2_000_000, "stop after this many episodes over all ranks")
     time_limit_min: float | None = _f(None, "stop after this many minutes of wall time")
     lr: float = _f(1e-4, "Adam learning rate (VTNet 1e-4)")
+    lr_decay: bool = _f(
+        False,
+        "decay lr linearly to 0 over the budget: the most used of total_steps, total_episodes "
+        "and time_limit_min (DD-PPO, habitat-lab use_linear_lr_decay)",
+    )
     adam_eps: float = _f(1e-5, "Adam epsilon")
     gamma: float = _f(0.99, "discount (VTNet 0.99)")
     gae_lambda: float = _f(0.95, "GAE lambda (DD-PPO 0.95)")
@@ -126,6 +132,17 @@ class TrainConfig:
             )
         if self.lr <= 0 or self.clip <= 0:
             raise ValueError(f"lr and clip must be positive, got {self.lr}, {self.clip}")
+        if not isinstance(self.lr_decay, bool):
+            raise ValueError(f"lr_decay must be True or False, got {self.lr_decay!r}")
+        if self.lr_decay and (self.total_steps, self.total_episodes, self.time_limit_min) == (
+            None,
+            None,
+            None,
+        ):
+            raise ValueError(
+                "lr_decay decays over the budget; give total_steps, total_episodes or "
+                "time_limit_min"
+            )
         if self.vectorization not in ("async", "sync"):
             raise ValueError(f"vectorization must be async or sync, got {self.vectorization!r}")
         if self.device not in ("auto", "cpu", "cuda"):
@@ -161,9 +178,11 @@ QUICK = TrainConfig(
     max_episode_steps=50,
     num_envs=8,
     rollout_steps=64,
-    total_steps=100_000,
+    total_steps=80_000,
     total_episodes=None,
     lr=1e-3,
+    lr_decay=True,
+    gamma=0.95,
     epochs=2,
     minibatches=4,
     checkpoint_every=20,
@@ -200,6 +219,17 @@ def _converter(tp: Any) -> Any:
             return None if text.lower() in ("none", "null") else conv(text)
 
         return optional
+    if tp is bool:
+
+        def boolean(text: str) -> bool:
+            low = text.lower()
+            if low in ("true", "1", "yes", "on"):
+                return True
+            if low in ("false", "0", "no", "off"):
+                return False
+            raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+        return boolean
     if tp is int:
         return lambda text: int(float(text)) if "e" in text.lower() else int(text)
     if tp is float:

@@ -59,6 +59,7 @@ CSV_FIELDS: tuple[str, ...] = (
     "val_success",
     "val_spl",
     "val_dts",
+    "lr",
 )
 
 
@@ -135,9 +136,10 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(prog: str = "python -m agents.crest.train") -> argparse.ArgumentParser:
+    """The argument parser; ``prog`` is the name shown in usage and help."""
     p = argparse.ArgumentParser(
-        prog="python -m agents.crest.train",
+        prog=prog,
         description="Train a CResT variant with recurrent PPO on mjnav (one stage, from scratch). "
         "Run under `torchrun --nproc-per-node N` for data-parallel training.",
     )
@@ -405,6 +407,29 @@ class Trainer:
         )
 
     # ------------------------------------------------------------------ the loop
+    def progress(self, minutes: float) -> float:
+        """Fraction of the budget used: the largest of steps, episodes and minutes (0 to 1)."""
+        cfg = self.cfg
+        used = [0.0]
+        if cfg.total_steps is not None:
+            used.append(self.step / cfg.total_steps)
+        if cfg.total_episodes is not None:
+            used.append(self.episodes / cfg.total_episodes)
+        if cfg.time_limit_min is not None:
+            used.append(minutes / cfg.time_limit_min)
+        return min(1.0, max(used))
+
+    def _set_lr(self, minutes: float) -> float:
+        """The learning rate of the coming update (``lr_decay``: linear in ``progress``)."""
+        cfg = self.cfg
+        if cfg.lr_decay and cfg.time_limit_min is not None:
+            # Ranks' clocks differ; every rank must take the same Adam step.
+            minutes = float(self.d.sum([minutes])[0]) / self.d.world
+        lr = cfg.lr * (1.0 - self.progress(minutes)) if cfg.lr_decay else cfg.lr
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        return lr
+
     def _done(self, t_start: float) -> bool:
         cfg = self.cfg
         stop = (cfg.total_steps is not None and self.step >= cfg.total_steps) or (
@@ -493,6 +518,7 @@ class Trainer:
             while not self._done(t_start):
                 t0 = time.perf_counter()
                 obs, state, starts, finished = self.collect(obs, state, starts, ep)
+                lr = self._set_lr((time.perf_counter() - t_start) / 60.0)
                 stats = update(self.policy, self.optimizer, self.storage, self.ppo)
                 self.window.extend(finished)
                 self.update_idx += 1
@@ -518,6 +544,7 @@ class Trainer:
                     "reward": sums[2] / n_win if sums[4] else None,
                     "episode_length": sums[3] / n_win if sums[4] else None,
                     **stats,
+                    "lr": lr,
                 }
                 if not all(math.isfinite(v) for v in stats.values()):
                     raise FloatingPointError(
@@ -593,9 +620,9 @@ class Trainer:
         return {"val_success": s["success"], "val_spl": s["spl"], "val_dts": s["dts"]}
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """Entry point of ``python -m agents.crest.train`` / ``mjnav train``; returns the status."""
-    args = build_parser().parse_args(argv)
+    args = (build_parser(prog) if prog else build_parser()).parse_args(argv)
     try:
         cfg, doc = _resolve_config(args)
     except (ValueError, ckpt.CheckpointError) as err:
