@@ -321,6 +321,8 @@ def test_async_vector_env():
     envs.close()
 
 
+# The worker's error is also reported by gymnasium as UserWarnings; it is the expected outcome.
+@pytest.mark.filterwarnings("ignore:.*Worker-0|.*Traceback|.*Raising the last exception")
 def test_fork_after_rendering_fails_clearly():
     env = make(observations=("rgb", "target"))
     env.reset(seed=0)  # this process now holds a GL context

@@ -134,11 +134,8 @@ class TrainConfig:
             raise ValueError(f"lr and clip must be positive, got {self.lr}, {self.clip}")
         if not isinstance(self.lr_decay, bool):
             raise ValueError(f"lr_decay must be True or False, got {self.lr_decay!r}")
-        if self.lr_decay and (self.total_steps, self.total_episodes, self.time_limit_min) == (
-            None,
-            None,
-            None,
-        ):
+        budgets = (self.total_steps, self.total_episodes, self.time_limit_min)
+        if self.lr_decay and all(b is None for b in budgets):
             raise ValueError(
                 "lr_decay decays over the budget; give total_steps, total_episodes or "
                 "time_limit_min"
