@@ -14,6 +14,7 @@ pytest.importorskip("torch")
 import mjnav  # noqa: F401 - registers the env
 from agents.crest import evaluate, train
 from agents.crest.agent import load_agent
+from agents.crest.testing import TINY_TRAIN_ARGV
 from mjnav.episodes import spread
 
 KEYS = {"success", "spl", "success_l5", "spl_l5", "dts", "episodes", "per_kind"}
@@ -24,41 +25,17 @@ def tiny_checkpoint(tmp_path_factory):
     """A 2-update CResT run at 32 px on two scenes (in-process envs)."""
     out = tmp_path_factory.mktemp("ckpt") / "run"
     argv = [
-        "--preset",
-        "quick",
-        "--variant",
-        "crest",
+        *TINY_TRAIN_ARGV,
         "--out",
         str(out),
-        "--render-size",
-        "32",
         "--num-envs",
-        "1",
-        "--minibatches",
-        "1",
-        "--rollout-steps",
-        "8",
-        "--epochs",
         "1",
         "--total-steps",
         "16",
         "--scenes",
         "bathroom_07,bedroom_20",
-        "--eval-every",
-        "0",
-        "--record-every",
-        "0",
-        "--vectorization",
-        "sync",
-        "--quiet",
         "--max-episode-steps",
         "10",
-        "--model",
-        "d_model=32",
-        "--model",
-        "nhead=2",
-        "--model",
-        "lstm_hidden=32",
     ]
     assert train.main(argv) == 0
     return out / "last.pt"

@@ -18,47 +18,11 @@ torch = pytest.importorskip("torch")
 from agents.crest import checkpoint as ckpt  # noqa: E402
 from agents.crest import presets, train  # noqa: E402
 from agents.crest.factory import VARIANTS  # noqa: E402
+from agents.crest.testing import TINY_TRAIN_ARGV  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
-#: A tiny run: 32 px, 1-2 envs in-process, 8-step rollouts, a small network.
-TINY = [
-    "--preset",
-    "quick",
-    "--render-size",
-    "32",
-    "--num-envs",
-    "2",
-    "--minibatches",
-    "1",
-    "--rollout-steps",
-    "8",
-    "--epochs",
-    "1",
-    "--max-episode-steps",
-    "12",
-    "--scenes",
-    "bathroom_07",
-    "--eval-every",
-    "0",
-    "--record-every",
-    "0",
-    "--checkpoint-every",
-    "1",
-    "--vectorization",
-    "sync",
-    "--quiet",
-    "--torch-threads",
-    "1",
-    "--model",
-    "d_model=32",
-    "--model",
-    "nhead=2",
-    "--model",
-    "dim_feedforward=32",
-    "--model",
-    "lstm_hidden=32",
-]
+TINY = TINY_TRAIN_ARGV
 
 
 def _log_rows(out: Path) -> list[dict[str, str]]:

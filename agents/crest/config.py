@@ -135,8 +135,8 @@ class CrestConfig:
     ``ReLU(Linear(row -> width))`` of ``detections[target]``, concatenated to the state
     representation. 0 = off, as in the paper. Not in the paper: the ``quick`` CPU preset turns
     it on (64) because at ~1/1000 of the paper's budget the transformers do not learn to route
-    the target's row to the policy in time (``docs/results.md``). Needs ``detections``, so it is
-    not available for ``savn``."""
+    the target's row to the policy in time (``docs/results.md``). Reads ``detections``, also
+    for ``savn`` (which otherwise does not); ignored by ``random``."""
 
     appearance_key: str = "detection_features"
     """Observation key of per-category appearance features of a learned detector, shape

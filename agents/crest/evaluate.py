@@ -86,7 +86,11 @@ def make_eval_env(
     )
 
 
-def build_parser(prog: str = "python -m agents.crest.evaluate") -> argparse.ArgumentParser:
+#: Program name in usage and help when run as a module (``mjnav eval`` passes its own).
+PROG = "python -m agents.crest.evaluate"
+
+
+def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     """The argument parser; ``prog`` is the name shown in usage and help."""
     p = argparse.ArgumentParser(
         prog=prog,
@@ -138,9 +142,9 @@ def build_parser(prog: str = "python -m agents.crest.evaluate") -> argparse.Argu
     return p
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the status."""
-    args = (build_parser(prog) if prog else build_parser()).parse_args(argv)
+    args = build_parser(prog).parse_args(argv)
     agent_kind = args.agent or ("checkpoint" if args.checkpoint else None)
     if agent_kind is None:
         print("error: give --checkpoint PATH or --agent random|oracle", file=sys.stderr)

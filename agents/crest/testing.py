@@ -10,6 +10,47 @@ from gymnasium import spaces
 NUM_CATEGORIES = 22
 NUM_ACTIONS = 6
 
+#: ``agents.crest.train`` arguments of a tiny run for tests: the quick preset at 32 px, 2 envs
+#: in-process, 8-step rollouts, one scene, a small network, no eval or recording. Append
+#: ``--out``, ``--variant``, ``--total-steps`` and any other override (later flags win).
+TINY_TRAIN_ARGV: tuple[str, ...] = (
+    "--preset",
+    "quick",
+    "--render-size",
+    "32",
+    "--num-envs",
+    "2",
+    "--minibatches",
+    "1",
+    "--rollout-steps",
+    "8",
+    "--epochs",
+    "1",
+    "--max-episode-steps",
+    "12",
+    "--scenes",
+    "bathroom_07",
+    "--eval-every",
+    "0",
+    "--record-every",
+    "0",
+    "--checkpoint-every",
+    "1",
+    "--vectorization",
+    "sync",
+    "--quiet",
+    "--torch-threads",
+    "1",
+    "--model",
+    "d_model=32",
+    "--model",
+    "nhead=2",
+    "--model",
+    "dim_feedforward=32",
+    "--model",
+    "lstm_hidden=32",
+)
+
 
 def observation_space(
     image_size: int = 64, *, detections: bool = True, appearance_dim: int = 0

@@ -136,7 +136,11 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
-def build_parser(prog: str = "python -m agents.crest.train") -> argparse.ArgumentParser:
+#: Program name in usage and help when run as a module (``mjnav train`` passes its own).
+PROG = "python -m agents.crest.train"
+
+
+def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     """The argument parser; ``prog`` is the name shown in usage and help."""
     p = argparse.ArgumentParser(
         prog=prog,
@@ -431,12 +435,7 @@ class Trainer:
         return lr
 
     def _done(self, t_start: float) -> bool:
-        cfg = self.cfg
-        stop = (cfg.total_steps is not None and self.step >= cfg.total_steps) or (
-            cfg.total_episodes is not None and self.episodes >= cfg.total_episodes
-        )
-        elapsed = (time.perf_counter() - t_start) / 60.0
-        stop = stop or (cfg.time_limit_min is not None and elapsed >= cfg.time_limit_min)
+        stop = self.progress((time.perf_counter() - t_start) / 60.0) >= 1.0
         # Every rank must stop at the same update (their clocks differ).
         return bool(self.d.sum([float(stop)])[0] > 0)
 
@@ -620,9 +619,9 @@ class Trainer:
         return {"val_success": s["success"], "val_spl": s["spl"], "val_dts": s["dts"]}
 
 
-def main(argv: list[str] | None = None, prog: str | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     """Entry point of ``python -m agents.crest.train`` / ``mjnav train``; returns the status."""
-    args = (build_parser(prog) if prog else build_parser()).parse_args(argv)
+    args = build_parser(prog).parse_args(argv)
     try:
         cfg, doc = _resolve_config(args)
     except (ValueError, ckpt.CheckpointError) as err:
