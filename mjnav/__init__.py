@@ -14,19 +14,20 @@ if os.environ["MUJOCO_GL"] == "egl":
 import gymnasium
 
 from mjnav.catalog import CATEGORIES, KINDS, TARGETS_BY_KIND
-from mjnav.config import OBSERVATION_KEYS, Action, ObjectNavConfig
+from mjnav.config import ENV_ID, ObjectNavConfig
+from mjnav.observations import OBSERVATION_KEYS
+from mjnav.rules import Action
 
 __version__ = "0.1.0"
 
-ENV_ID = "mjnav/ObjectNav-v0"
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(ENV_ID, entry_point="mjnav.env:ObjectNavEnv")
 
 # Heavy parts (dm_control, rendering) load on first use, so `import mjnav` stays light.
 _LAZY = {
     "ObjectNavEnv": "mjnav.env",
-    "ShortestPathAgent": "mjnav.oracle",
-    "RandomAgent": "mjnav.oracle",
+    "ShortestPathAgent": "mjnav.episodes",
+    "RandomAgent": "mjnav.episodes",
     "scenes": "mjnav.scenes",
     "episodes": "mjnav.episodes",
     "metrics": "mjnav.metrics",

@@ -1,4 +1,5 @@
-"""The world's vocabulary: scene kinds, the 22 target categories, and the prefab catalogue.
+"""The world's vocabulary: the 120 scenes and their splits, the 22 target categories, and the
+prefab catalogue.
 
 Pure Python (no MuJoCo import): the layout stage plans with these footprints, and a test holds
 every prefab in ``models/xml/`` to the size written here.
@@ -6,6 +7,8 @@ every prefab in ``models/xml/`` to the size written here.
 
 from __future__ import annotations
 
+import hashlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 #: The 22 target categories of VTNet's detector, in the order of ``mjnav.CATEGORIES`` (SPEC §2).
@@ -37,6 +40,85 @@ CATEGORY_INDEX: dict[str, int] = {c: i for i, c in enumerate(CATEGORIES)}
 
 #: Scene kinds, in the order used for scene names and reports.
 KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
+
+#: Scenes of each kind, numbered 01..30, and the split each number range belongs to (SPEC §2).
+SCENES_PER_KIND = 30
+SPLIT_RANGES: dict[str, range] = {
+    "train": range(1, 21),
+    "val": range(21, 26),
+    "test": range(26, 31),
+}
+
+
+def parse_name(name: str) -> tuple[str, int]:
+    """Split ``kitchen_07`` into ("kitchen", 7), raising ValueError for anything else."""
+    kind, _, idx = name.rpartition("_") if isinstance(name, str) else ("", "", "")
+    if (
+        kind not in KINDS
+        or not idx.isdigit()
+        or len(idx) != 2
+        or not 1 <= int(idx) <= SCENES_PER_KIND
+    ):
+        raise ValueError(
+            f"unknown scene {name!r}: valid scene names are '{{kind}}_{{NN}}' with kind in "
+            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07')"
+        )
+    return kind, int(idx)
+
+
+def scene_names(split: str | None = None, kind: str | None = None) -> list[str]:
+    """Scene names, optionally restricted to a split ("train", "val", "test") and/or a kind.
+
+    Raises:
+        ValueError: for an unknown split or kind.
+    """
+    if split is not None and split not in SPLIT_RANGES:
+        raise ValueError(f"unknown split {split!r}; valid splits: {sorted(SPLIT_RANGES)}")
+    if kind is not None and kind not in KINDS:
+        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)}")
+    indices = SPLIT_RANGES[split] if split else range(1, SCENES_PER_KIND + 1)
+    kinds = (kind,) if kind else KINDS
+    return [f"{k}_{i:02d}" for k in kinds for i in indices]
+
+
+def split_of(name: str) -> str:
+    """The split ("train", "val" or "test") a scene belongs to."""
+    _, index = parse_name(name)
+    return next(s for s, r in SPLIT_RANGES.items() if index in r)
+
+
+def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
+    """Turn a split name, "all", one scene name or a list of names into a tuple of scene names.
+
+    Raises:
+        ValueError: for an unknown split or scene name, or an empty list.
+    """
+    if isinstance(scenes, str):
+        if scenes in SPLIT_RANGES:
+            return tuple(scene_names(scenes))
+        if scenes == "all":
+            return tuple(scene_names())
+        try:
+            parse_name(scenes)
+        except ValueError as err:
+            raise ValueError(
+                f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
+                "a scene name such as 'kitchen_01', or a list of scene names"
+            ) from err
+        return (scenes,)
+    out = tuple(scenes)
+    if not out:
+        raise ValueError("scenes must not be empty")
+    for name in out:
+        parse_name(name)
+    return out
+
+
+def scene_seed(name: str, attempt: int = 0) -> int:
+    """Stable 64-bit seed of a scene's layout (independent of Python's hash randomisation)."""
+    digest = hashlib.sha256(f"mjnav/{name}/{attempt}".encode()).digest()
+    return int.from_bytes(digest[:8], "little")
+
 
 #: Target categories per scene kind (SPEC §2, the AI2-THOR ObjectNav split VTNet uses).
 TARGETS_BY_KIND: dict[str, tuple[str, ...]] = {

@@ -4,40 +4,47 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import inspect
 import sys
 from pathlib import Path
 
-#: Subcommands that live in optional parts, with the extra that provides them.
+#: Subcommands with their own command line, handed their arguments: (module whose
+#: ``main(argv, prog)`` runs it, the extra it needs or None, help).
 _HANDOFFS = {
-    "record": ("viz.record", "viz", "record episodes to a Rerun .rrd file"),
+    "record": ("mjnav.commands.record", "viz", "record episodes to a Rerun .rrd file"),
     "train": ("agents.crest.train", "agent", "train CResT (or a baseline) with RL"),
     "eval": ("agents.crest.evaluate", "agent", "evaluate a checkpoint or a reference agent"),
-    "bench": ("mjnav.bench", None, "measure env speed against the raw renderer and Miniworld"),
+    "bench": (
+        "mjnav.commands.bench",
+        None,
+        "measure env speed against the raw renderer and Miniworld",
+    ),
 }
+#: What each extra provides, imported before the command so that a missing one is named.
+_EXTRAS = {"viz": ("rerun", "viz"), "agent": ("torch", "agents.crest")}
 
 
 def _scenes(args: argparse.Namespace) -> int:
     from mjnav import scenes
+    from mjnav.catalog import scene_names, split_of
     from mjnav.layout import plan, targets_present
 
     if args.action == "list":
-        for name in scenes.names(args.split, args.kind):
+        for name in scene_names(args.split, args.kind):
             layout = plan(name)
             w, d = layout.size
             targets = targets_present(layout)
             print(
-                f"{name:<16} {scenes.split_of(name):<5} {w:4.2f}x{d:4.2f} m  "
+                f"{name:<16} {split_of(name):<5} {w:4.2f}x{d:4.2f} m  "
                 f"{len(targets):2d} targets: {' '.join(targets)}"
             )
         return 0
     if args.action == "show":
-        from mjnav.gallery import contact_sheet
+        from mjnav.commands.gallery import contact_sheet
 
         print(contact_sheet(args.name, Path(args.out), size=args.size))
         return 0
     if args.action == "check":
-        return _check(scenes.names(args.split, args.kind), args.size)
+        return _check(scene_names(args.split, args.kind), args.size)
     if args.action == "export":
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -53,8 +60,9 @@ def _check(names: list[str], size: int) -> int:
     import time
 
     from mjnav.navigation import NavMesh
+    from mjnav.rules import Pose
     from mjnav.scenes import build
-    from mjnav.sim import Pose, Simulator
+    from mjnav.sim import Simulator
 
     t_build = t_compile = t_render = t_find = 0.0
     bad: list[str] = []
@@ -93,7 +101,7 @@ def _check(names: list[str], size: int) -> int:
 
 def _demo(args: argparse.Namespace) -> int:
     """The main job for newcomers: pictures of a few scenes and reference agents' scores."""
-    from mjnav.demo import run_demo
+    from mjnav.commands.demo import run_demo
 
     return run_demo(Path(args.out), episodes=args.episodes, train_minutes=args.train_minutes)
 
@@ -101,10 +109,9 @@ def _demo(args: argparse.Namespace) -> int:
 def _handoff(command: str, argv: list[str]) -> int:
     module, extra, _ = _HANDOFFS[command]
     try:
-        mod = importlib.import_module(module)
+        for name in _EXTRAS.get(extra, ()):
+            importlib.import_module(name)
     except ImportError as err:
-        if extra is None:
-            raise
         missing = getattr(err, "name", None) or str(err)
         print(
             f"mjnav {command} needs the '{extra}' extra ({missing} could not be imported): "
@@ -112,9 +119,8 @@ def _handoff(command: str, argv: list[str]) -> int:
             file=sys.stderr,
         )
         return 2
-    if "prog" in inspect.signature(mod.main).parameters:  # usage and help say "mjnav train"
-        return int(mod.main(argv, prog=f"mjnav {command}") or 0)
-    return int(mod.main(argv) or 0)
+    main = importlib.import_module(module).main
+    return int(main(argv, prog=f"mjnav {command}") or 0)  # usage and help say "mjnav train"
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,74 +1,19 @@
-"""Actions and the environment's frozen configuration."""
+"""The env's id and its frozen configuration."""
 
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
-from mjnav.layout import SPLIT_RANGES, parse_name
+from mjnav.catalog import resolve_scenes
+from mjnav.observations import OBSERVATION_KEYS
 
-
-class Action(enum.IntEnum):
-    """The six ObjectNav actions (SPEC §3), as ``Discrete(6)`` indices."""
-
-    MOVE_AHEAD = 0
-    """Translate 0.25 m along the heading; blocked moves leave the pose unchanged."""
-    ROTATE_LEFT = 1
-    """Yaw +45 degrees (counter-clockwise)."""
-    ROTATE_RIGHT = 2
-    """Yaw -45 degrees."""
-    LOOK_UP = 3
-    """Horizon -30 degrees (limited to [-30, 60])."""
-    LOOK_DOWN = 4
-    """Horizon +30 degrees."""
-    DONE = 5
-    """End the episode; it succeeds iff a target instance is visible (the 1.5 m rule)."""
-
-
-#: Observation keys an env can provide (choose with ``observations=``).
-OBSERVATION_KEYS: tuple[str, ...] = ("rgb", "target", "depth", "segmentation", "detections")
-
-#: Default step limits per scene kind (SPEC §3).
-DEFAULT_MAX_STEPS: dict[str, int] = {
-    "kitchen": 100,
-    "living_room": 200,
-    "bedroom": 100,
-    "bathroom": 100,
-}
-
-
-def resolve_scenes(scenes: str | tuple[str, ...] | list[str]) -> tuple[str, ...]:
-    """Turn a split name, one scene name or a list of names into a tuple of scene names.
-
-    Raises:
-        ValueError: for an unknown split or scene name, or an empty list.
-    """
-    from mjnav.scenes import names  # local: keeps mjnav.config free of dm_control
-
-    if isinstance(scenes, str):
-        if scenes in SPLIT_RANGES:
-            return tuple(names(scenes))
-        if scenes == "all":
-            return tuple(names())
-        try:
-            parse_name(scenes)
-        except ValueError as err:
-            raise ValueError(
-                f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
-                "a scene name such as 'kitchen_01', or a list of scene names"
-            ) from err
-        return (scenes,)
-    out = tuple(scenes)
-    if not out:
-        raise ValueError("scenes must not be empty")
-    for name in out:
-        parse_name(name)
-    return out
+#: The Gymnasium id of the env (registered by ``import mjnav``).
+ENV_ID = "mjnav/ObjectNav-v0"
 
 
 @dataclass(frozen=True, kw_only=True)
 class ObjectNavConfig:
-    """Settings of an ``ObjectNav-v0`` env; every field is a keyword of ``gymnasium.make``."""
+    """Settings of an ``ENV_ID`` env; every field is a keyword of ``gymnasium.make``."""
 
     scenes: tuple[str, ...] | str = "train"
     """A split ("train", "val", "test", "all"), one scene name, or a list of scene names."""

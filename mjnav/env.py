@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import operator
 from collections import OrderedDict
 from typing import Any, ClassVar
@@ -11,16 +10,17 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from mjnav.catalog import CATEGORIES, CATEGORY_INDEX
-from mjnav.config import DEFAULT_MAX_STEPS, Action, ObjectNavConfig
-from mjnav.layout import parse_name
-from mjnav.navigation import PITCH_MAX, PITCH_MIN, PITCH_STEP, YAW_STEP, LatticePose, NavMesh
+from mjnav.catalog import CATEGORIES, CATEGORY_INDEX, parse_name
+from mjnav.config import ObjectNavConfig
+from mjnav.navigation import NavMesh
+from mjnav.observations import Sensors, observation_space
+from mjnav.rules import DEFAULT_MAX_STEPS, Action, LatticePose
 
 
 class World:
     """One scene as the env uses it: ``scene`` (layout and MJCF), ``sim`` (compiled model,
-    camera, rays) and ``nav`` (lattice, geodesics, shortest paths). Envs build them lazily and
-    keep a few (``scene_cache_size``)."""
+    camera, rays), ``nav`` (lattice, geodesics, shortest paths) and ``sensors`` (observations).
+    Envs build them lazily and keep a few (``scene_cache_size``)."""
 
     def __init__(self, name: str, size: int):
         from mjnav.scenes import build
@@ -29,6 +29,7 @@ class World:
         self.scene = build(name)
         self.sim = Simulator(self.scene, size=size)
         self.nav = NavMesh(self.sim)
+        self.sensors = Sensors(self.sim)
 
     def close(self) -> None:
         self.sim.close()
@@ -64,7 +65,7 @@ class ObjectNavEnv(gym.Env):
     TimeLimit on top, which can only shorten episodes).
 
     ## Arguments
-    ``gymnasium.make("mjnav/ObjectNav-v0", scenes="train", observations=("rgb", "target"),
+    ``gymnasium.make(mjnav.ENV_ID, scenes="train", observations=("rgb", "target"),
     render_size=224, step_limit=None, render_mode=None, ...)``; see ``ObjectNavConfig``.
     ``reset(options={"scene": name, "target": category, "start_pose": (x, y, yaw_deg, pitch_deg)})``
     pins any part of the episode.
@@ -83,20 +84,9 @@ class ObjectNavEnv(gym.Env):
         if config is not None and (kwargs or not isinstance(config, ObjectNavConfig)):
             raise TypeError("pass either config=ObjectNavConfig(...) or keyword settings, not both")
         self.config = config if config is not None else ObjectNavConfig(**kwargs)
-        size = self.config.render_size
-        obs: dict[str, spaces.Space] = {}
-        for key in self.config.observations:
-            if key == "rgb":
-                obs[key] = spaces.Box(0, 255, (size, size, 3), np.uint8)
-            elif key == "target":
-                obs[key] = spaces.Discrete(len(CATEGORIES))
-            elif key == "depth":
-                obs[key] = spaces.Box(0.0, np.inf, (size, size), np.float32)
-            elif key == "segmentation":
-                obs[key] = spaces.Box(-1, len(CATEGORIES) - 1, (size, size), np.int16)
-            elif key == "detections":
-                obs[key] = spaces.Box(0.0, 1.0, (len(CATEGORIES), 6), np.float32)
-        self.observation_space = spaces.Dict(obs)
+        self.observation_space = observation_space(
+            self.config.observations, self.config.render_size
+        )
         self.action_space = spaces.Discrete(len(Action))
         self._worlds: OrderedDict[str, World] = OrderedDict()
         self._world: World | None = None
@@ -184,18 +174,13 @@ class ObjectNavEnv(gym.Env):
             raise ValueError(
                 f"start_pose must be (x, y, yaw_deg, pitch_deg), got {start!r}"
             ) from err
-        if not math.isclose(yaw / YAW_STEP, round(yaw / YAW_STEP), abs_tol=1e-6):
-            raise ValueError(f"start_pose yaw must be a multiple of {YAW_STEP} degrees, got {yaw}")
-        if not math.isclose(pitch / PITCH_STEP, round(pitch / PITCH_STEP), abs_tol=1e-6) or not (
-            PITCH_MIN <= pitch <= PITCH_MAX
-        ):
-            raise ValueError(f"start_pose pitch must be one of -30, 0, 30, 60 degrees, got {pitch}")
+        lp = LatticePose.at(x, y, yaw, pitch)
         if not world.sim.is_free(x, y):
             raise ValueError(
                 f"start_pose ({x}, {y}) in {world.scene.name} is blocked or outside the room: "
                 "the agent's 0.2 m disc must fit there without touching furniture or walls"
             )
-        return LatticePose(x, y, yaw=round(yaw / YAW_STEP) % 8, pitch=round(pitch / PITCH_STEP))
+        return lp
 
     def step(self, action):
         if self._done or self._world is None:
@@ -214,22 +199,17 @@ class ObjectNavEnv(gym.Env):
         reward = self.config.step_penalty
         terminated = False
         ok = True
-        if a == Action.MOVE_AHEAD:
-            ok = world.nav.can_move(lp)
-            if ok:
-                self._lp = lp.moved()
-        elif a in (Action.ROTATE_LEFT, Action.ROTATE_RIGHT):
-            self._lp = lp.turned(1 if a == Action.ROTATE_LEFT else -1)
-        elif a in (Action.LOOK_UP, Action.LOOK_DOWN):
-            nxt = lp.looked(-1 if a == Action.LOOK_UP else 1)
-            ok = PITCH_MIN <= nxt.pitch * PITCH_STEP <= PITCH_MAX
-            if ok:
-                self._lp = nxt
-        else:
+        if a == Action.DONE:
             terminated = True
             self._success = world.nav.visible(lp, self._target)
             if self._success:
                 reward = self.config.success_reward
+        else:
+            nxt = lp.after(a)
+            # A blocked move or a look past the limits leaves the pose unchanged (and fails).
+            ok = world.nav.can_move(lp) if a == Action.MOVE_AHEAD else nxt != lp
+            if ok:
+                self._lp = nxt
         self._last_success = ok
         limit = self.config.step_limit or DEFAULT_MAX_STEPS[world.scene.kind]
         truncated = not terminated and self._steps >= limit
@@ -274,25 +254,7 @@ class ObjectNavEnv(gym.Env):
         return {k: obs[k] for k in self.config.observations}
 
     def _render_obs(self, world: World, lp: LatticePose) -> dict[str, Any]:
-        keys = self.config.observations
-        world.sim.set_pose(lp.pose())
-        need_inst = "segmentation" in keys or "detections" in keys
-        frames = world.sim.render(rgb="rgb" in keys, depth="depth" in keys, segmentation=need_inst)
-        obs: dict[str, Any] = {}
-        for key in keys:
-            if key == "rgb":
-                obs[key] = frames["rgb"]
-            elif key == "target":
-                obs[key] = self._target
-            elif key == "depth":
-                obs[key] = frames["depth"]
-            elif key == "segmentation":
-                inst = frames["instance"]
-                lut = np.append(world.sim.instance_category_arr, np.int16(-1))
-                obs[key] = lut[inst].astype(np.int16)
-            elif key == "detections":
-                obs[key] = detections(frames["instance"], world.sim.instance_category_arr)
-        return obs
+        return world.sensors.observe(lp.pose(), self.config.observations, self._target)
 
     def _info(self) -> dict[str, Any]:
         world, lp = self._world, self._lp
@@ -344,39 +306,3 @@ class ObjectNavEnv(gym.Env):
     def target_index(self) -> int:
         """Index into ``CATEGORIES`` of the current target."""
         return self._target
-
-
-def detections(instance: np.ndarray, instance_category: np.ndarray) -> np.ndarray:
-    """Ground-truth detector: per category the largest instance in the frame (SPEC §5).
-
-    Args:
-        instance: (H, W) target-instance id per pixel, -1 elsewhere.
-        instance_category: category index of each instance id.
-
-    Returns:
-        (22, 6) float32 rows [score, x1, y1, x2, y2, area fraction], zeros for absent categories.
-    """
-    h, w = instance.shape
-    out = np.zeros((len(CATEGORIES), 6), dtype=np.float32)
-    counts = np.bincount(instance.ravel() + 1, minlength=len(instance_category) + 1)[1:]
-    present = np.flatnonzero(counts)
-    if not len(present):
-        return out
-    best: dict[int, int] = {}
-    for inst in present:
-        cat = int(instance_category[inst])
-        if cat not in best or counts[inst] > counts[best[cat]]:
-            best[cat] = int(inst)
-    for cat, inst in best.items():
-        mask = instance == inst
-        rows = np.flatnonzero(mask.any(axis=1))
-        cols = np.flatnonzero(mask.any(axis=0))
-        out[cat] = (
-            1.0,
-            cols[0] / w,
-            rows[0] / h,
-            (cols[-1] + 1) / w,
-            (rows[-1] + 1) / h,
-            counts[inst] / (h * w),
-        )
-    return out

@@ -11,7 +11,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from mjnav.layout import parse_name
+from mjnav.catalog import parse_name
 
 #: Episodes whose optimal length is at least this form the "L>=5" subset (paper Sec. 4.2).
 LONG_EPISODE = 5

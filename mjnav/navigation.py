@@ -1,97 +1,37 @@
 """Navigation on top of the simulator: the reachable lattice, geodesic fields, shortest paths.
 
-Poses reachable by the actions are exact: a position is the start plus integer multiples of
-0.25 m along x and y and of 0.25/sqrt(2) m along each axis (diagonal steps), kept as four integers
-so that states compare exactly and never drift. Shortest paths are A* over (position, yaw) on the
-env's own action graph; pitch changes commute with every other action, so they are added at the
-goal, where the cheapest horizon that sees the target is chosen.
+Poses reachable by the actions are exact (``mjnav.rules.LatticePose``). Shortest paths are A* over
+(position, yaw) on the env's own action graph (``LatticePose.after``); pitch changes commute with
+every other action, so they are added at the goal, where the cheapest horizon that sees the target
+is chosen.
 """
 
 from __future__ import annotations
 
 import heapq
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from mjnav.layout import AGENT_RADIUS, GRID
-from mjnav.sim import VISIBILITY_DISTANCE, Pose, Simulator
-
-STEP = 0.25
-YAW_STEP = 45
-PITCH_STEP = 30
-PITCH_MIN, PITCH_MAX = -30, 60
-_S = math.sqrt(0.5)
-#: Lattice increments (a, b, c, d) of one MOVE_AHEAD at heading index k (k * 45 degrees), where
-#: x = x0 + STEP * (a + b / sqrt(2)), y = y0 + STEP * (c + d / sqrt(2)).
-MOVES: tuple[tuple[int, int, int, int], ...] = (
-    (1, 0, 0, 0),
-    (0, 1, 0, 1),
-    (0, 0, 1, 0),
-    (0, -1, 0, 1),
-    (-1, 0, 0, 0),
-    (0, -1, 0, -1),
-    (0, 0, -1, 0),
-    (0, 1, 0, -1),
+from mjnav import geometry
+from mjnav.rules import (
+    AGENT_RADIUS,
+    GRID,
+    PITCH_LEVELS,
+    STEP,
+    VISIBILITY_DISTANCE,
+    YAW_STEP,
+    Action,
+    LatticePose,
+    Pose,
+    look_actions,
 )
-#: Action ids as in mjnav.Action (kept here to avoid an import cycle).
-MOVE_AHEAD, ROTATE_LEFT, ROTATE_RIGHT, LOOK_UP, LOOK_DOWN, DONE = range(6)
+from mjnav.sim import Simulator
 
-
-@dataclass(frozen=True)
-class LatticePose:
-    """An exact pose: origin, integer lattice offsets, heading (x45 deg) and horizon (x30 deg)."""
-
-    x0: float
-    y0: float
-    a: int = 0
-    b: int = 0
-    c: int = 0
-    d: int = 0
-    yaw: int = 0
-    pitch: int = 0
-
-    @property
-    def x(self) -> float:
-        return self.x0 + STEP * (self.a + self.b * _S)
-
-    @property
-    def y(self) -> float:
-        return self.y0 + STEP * (self.c + self.d * _S)
-
-    def key(self) -> tuple:
-        """A hashable key equal for equal poses, whatever the origin they were reached from."""
-        ix, iy = self.x0 / STEP, self.y0 / STEP
-        if ix.is_integer() and iy.is_integer():  # lattice origin: fold it into the integers
-            return (int(ix) + self.a, self.b, int(iy) + self.c, self.d, self.yaw, self.pitch)
-        return (self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, self.pitch)
-
-    def pose(self) -> Pose:
-        return Pose(self.x, self.y, float(self.yaw * YAW_STEP), float(self.pitch * PITCH_STEP))
-
-    def moved(self) -> LatticePose:
-        da, db, dc, dd = MOVES[self.yaw]
-        return LatticePose(
-            self.x0,
-            self.y0,
-            self.a + da,
-            self.b + db,
-            self.c + dc,
-            self.d + dd,
-            self.yaw,
-            self.pitch,
-        )
-
-    def turned(self, delta: int) -> LatticePose:
-        return LatticePose(
-            self.x0, self.y0, self.a, self.b, self.c, self.d, (self.yaw + delta) % 8, self.pitch
-        )
-
-    def looked(self, delta: int) -> LatticePose:
-        return LatticePose(
-            self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, self.pitch + delta
-        )
+#: Half a cell's diagonal is resolution * _S (the slack of the relaxed grid).
+_S = math.sqrt(0.5)
+#: The actions A* expands (looks commute with them and are added at the goal).
+_MOVES = (Action.MOVE_AHEAD, Action.ROTATE_LEFT, Action.ROTATE_RIGHT)
 
 
 class NavMesh:
@@ -110,13 +50,14 @@ class NavMesh:
         self._visible_cache: dict[tuple, bool] = {}
         self._points: dict[int, np.ndarray] = {}
         self._move_cache: dict[tuple, bool] = {}
+        self._geodesic_cache: dict[tuple, float] = {}
         w, d = sim.scene.layout.size
         self.nx, self.ny = math.ceil(w / resolution), math.ceil(d / resolution)
         xs = (np.arange(self.nx) + 0.5) * resolution
         ys = (np.arange(self.ny) + 0.5) * resolution
         gx, gy = np.meshgrid(xs, ys, indexing="ij")
         self.cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        clearance = _clearance(self.cells, sim.obstacles)
+        clearance = geometry.clearance(self.cells, sim.obstacles)
         inside = np.array([sim.scene.layout.inside(x, y) for x, y in self.cells])
         # Strict: the disc fits at the cell centre. Relaxed: the disc fits somewhere in the cell,
         # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
@@ -136,31 +77,15 @@ class NavMesh:
     def _largest_component(self) -> np.ndarray:
         sim = self.sim
         pts = sim.grid_points()
-        free = _clearance(pts, sim.obstacles) >= AGENT_RADIUS
+        free = geometry.clearance(pts, sim.obstacles) >= AGENT_RADIUS
         free &= np.array([sim.scene.layout.inside(x, y) for x, y in pts])
-        keys = {(round(x / GRID), round(y / GRID)): i for i, (x, y) in enumerate(pts) if free[i]}
-        seen: set[tuple[int, int]] = set()
-        best: list[tuple[int, int]] = []
-        for start in keys:
-            if start in seen:
-                continue
-            comp, stack = [], [start]
-            seen.add(start)
-            while stack:
-                i, j = stack.pop()
-                comp.append((i, j))
-                for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-                    n = (i + di, j + dj)
-                    if (
-                        n in keys
-                        and n not in seen
-                        and sim.path_free(i * GRID, j * GRID, n[0] * GRID, n[1] * GRID)
-                    ):
-                        seen.add(n)
-                        stack.append(n)
-            if len(comp) > len(best):
-                best = comp
-        return np.array(sorted(best), dtype=float).reshape(-1, 2) * GRID
+        keys = [(round(x / GRID), round(y / GRID)) for i, (x, y) in enumerate(pts) if free[i]]
+
+        def connected(a: tuple[int, int], b: tuple[int, int]) -> bool:
+            return sim.path_free(a[0] * GRID, a[1] * GRID, b[0] * GRID, b[1] * GRID)
+
+        best = geometry.largest_component(keys, connected)
+        return np.array(best, dtype=float).reshape(-1, 2) * GRID
 
     # ------------------------------------------------------------------------- visibility
 
@@ -169,7 +94,7 @@ class NavMesh:
         key = lp.key()[:-1]
         ok = self._move_cache.get(key)
         if ok is None:
-            nxt = lp.moved()
+            nxt = lp.after(Action.MOVE_AHEAD)
             ok = self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
             if len(self._move_cache) > 500_000:
                 self._move_cache.clear()
@@ -258,13 +183,17 @@ class NavMesh:
                 dmin = np.minimum(dmin, np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1]))
             near = dmin.reshape(self.nx, self.ny)
             goal_relaxed = self.free_relaxed & (near <= VISIBILITY_DISTANCE + self.res * _S)
-            heur = _dijkstra(self.free_relaxed, goal_relaxed, self.res, cut_corners=True)
+            heur = geometry.grid_distances(
+                self.free_relaxed, goal_relaxed, self.res, cut_corners=True
+            )
             goal_strict = np.zeros_like(self.free_strict)
             cand = np.argwhere(self.free_strict & (near <= VISIBILITY_DISTANCE))
             for i, j in cand:
                 x, y = self.cells[i * self.ny + j]
                 goal_strict[i, j] = self._sees_any(x, y, category)
-            succ = _dijkstra(self.free_strict, goal_strict, self.res, cut_corners=False)
+            succ = geometry.grid_distances(
+                self.free_strict, goal_strict, self.res, cut_corners=False
+            )
             got = (heur, succ)
             self._fields[category] = got
         return got
@@ -279,6 +208,19 @@ class NavMesh:
         """Geodesic metres to the nearest position that sees a target within 1.5 m; 0 if visible."""
         if self.visible(lp, category):
             return 0.0
+        # The geodesic part depends on the position only (not on yaw or pitch): memoise it, since
+        # the env asks at every step and most steps turn or look without moving.
+        key = (*lp.key()[:-2], category)
+        dist = self._geodesic_cache.get(key)
+        if dist is None:
+            dist = self._geodesic(lp, category)
+            if len(self._geodesic_cache) > 200_000:
+                self._geodesic_cache.clear()
+            self._geodesic_cache[key] = dist
+        return dist
+
+    def _geodesic(self, lp: LatticePose, category: int) -> float:
+        """Geodesic metres from `lp`'s position to the success field of `category` (uncached)."""
         _, succ = self.fields(category)
         # The agent's own cell can be blocked at its centre although the agent fits where it
         # stands (cells are 0.1 m, positions are exact): step to the best nearby free cell.
@@ -311,13 +253,8 @@ class NavMesh:
                 return 10**6
             return max(0, math.ceil((g - slack) / STEP - 1e-9))
 
-        pitch_order = sorted(
-            range(PITCH_MIN // PITCH_STEP, PITCH_MAX // PITCH_STEP + 1),
-            key=lambda p: abs(p - start.pitch),
-        )
-        root = LatticePose(
-            start.x0, start.y0, start.a, start.b, start.c, start.d, start.yaw, start.pitch
-        )
+        pitch_order = sorted(PITCH_LEVELS, key=lambda p: abs(p - start.pitch))
+        root = start
         key0 = (root.a, root.b, root.c, root.d, root.yaw)
         best_g = {key0: 0}
         parent: dict[tuple, tuple[tuple, int] | None] = {key0: None}
@@ -336,25 +273,22 @@ class NavMesh:
                 return None
             if self.near_target(lp.x, lp.y, category):
                 for pitch in pitch_order:
-                    probe = LatticePose(lp.x0, lp.y0, lp.a, lp.b, lp.c, lp.d, lp.yaw, pitch)
+                    probe = lp.with_pitch(pitch)
                     if self.visible(probe, category):
                         cost = g + abs(pitch - start.pitch)
                         counter += 1
                         heapq.heappush(heap, (cost, -cost, counter, key, lp, pitch))
                         break
-            for action, nxt in (
-                (MOVE_AHEAD, lp.moved()),
-                (ROTATE_LEFT, lp.turned(1)),
-                (ROTATE_RIGHT, lp.turned(-1)),
-            ):
+            for action in _MOVES:
+                nxt = lp.after(action)
                 nkey = (nxt.a, nxt.b, nxt.c, nxt.d, nxt.yaw)
                 ng = g + 1
                 if ng >= best_g.get(nkey, math.inf):
                     continue
-                if action == MOVE_AHEAD and not self.can_move(lp):
+                if action == Action.MOVE_AHEAD and not self.can_move(lp):
                     continue
                 best_g[nkey] = ng
-                parent[nkey] = (key, action)
+                parent[nkey] = (key, int(action))
                 counter += 1
                 heapq.heappush(heap, (ng + h(nxt), -ng, counter, nkey, nxt, None))
         return None
@@ -368,48 +302,4 @@ class NavMesh:
             actions.append(action)
             node = parent[key]
         actions.reverse()
-        look = LOOK_DOWN if pitch1 > pitch0 else LOOK_UP
-        return actions + [look] * abs(pitch1 - pitch0)
-
-
-def _clearance(points: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Distance from each point (P, 2) to the nearest box (N, 4)."""
-    dx = np.maximum(
-        np.maximum(boxes[None, :, 0] - points[:, None, 0], 0.0),
-        points[:, None, 0] - boxes[None, :, 2],
-    )
-    dy = np.maximum(
-        np.maximum(boxes[None, :, 1] - points[:, None, 1], 0.0),
-        points[:, None, 1] - boxes[None, :, 3],
-    )
-    return np.hypot(dx, dy).min(axis=1) if len(boxes) else np.full(len(points), np.inf)
-
-
-def _dijkstra(free: np.ndarray, goal: np.ndarray, res: float, *, cut_corners: bool) -> np.ndarray:
-    """Multi-source 8-connected geodesic distance (metres) from `goal` cells over `free` cells."""
-    nx, ny = free.shape
-    dist = np.full((nx, ny), np.inf)
-    heap = [(0.0, int(i), int(j)) for i, j in np.argwhere(goal & free)]
-    for _, i, j in heap:
-        dist[i, j] = 0.0
-    heapq.heapify(heap)
-    diag = res * math.sqrt(2.0)
-    steps = [(1, 0, res), (-1, 0, res), (0, 1, res), (0, -1, res),
-             (1, 1, diag), (1, -1, diag), (-1, 1, diag), (-1, -1, diag)]  # fmt: skip
-    free_l = free.tolist()
-    dist_l = dist.tolist()
-    while heap:
-        dcur, i, j = heapq.heappop(heap)
-        if dcur > dist_l[i][j]:
-            continue
-        for di, dj, cost in steps:
-            ni, nj = i + di, j + dj
-            if not (0 <= ni < nx and 0 <= nj < ny) or not free_l[ni][nj]:
-                continue
-            if di and dj and not cut_corners and not (free_l[i + di][j] and free_l[i][j + dj]):
-                continue
-            nd = dcur + cost
-            if nd < dist_l[ni][nj]:
-                dist_l[ni][nj] = nd
-                heapq.heappush(heap, (nd, ni, nj))
-    return np.array(dist_l)
+        return actions + [int(a) for a in look_actions(pitch0, pitch1)]

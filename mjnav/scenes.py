@@ -1,4 +1,4 @@
-"""The 120 scenes: names, splits, and MJCF built from a layout and the prefabs in ``models/xml``.
+"""The 120 scenes as MJCF, built from a layout and the prefabs in ``models/xml``.
 
 ``build(name)`` composes the prefabs with ``dm_control.mjcf`` (one attachment per instance, named
 after the instance, so compiled names read ``Fridge_0/...``). The same name always gives the same
@@ -15,18 +15,9 @@ from pathlib import Path
 import numpy as np
 
 from mjnav._dm import mjcf
-from mjnav.catalog import KINDS
-from mjnav.layout import (
-    SCENES_PER_KIND,
-    SPLIT_RANGES,
-    WALL_HEIGHT,
-    WALL_THICKNESS,
-    Layout,
-    Placement,
-    parse_name,
-    plan,
-    targets_present,
-)
+from mjnav.geometry import wall_boxes
+from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
+from mjnav.rules import AGENT_RADIUS, EYE_HEIGHT
 
 #: Geom groups: what each camera shows (ego: 0-2, map: 0, 1, 3) and what rays hit (0, 1).
 GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING, GROUP_MARKER = 0, 1, 2, 3
@@ -46,27 +37,6 @@ def xml_dir() -> Path:
         f"mjnav's prefab MJCF files were found neither in {installed} nor in {checkout}; "
         "reinstall the package (pip install mjnav) or run from a full checkout"
     )
-
-
-def names(split: str | None = None, kind: str | None = None) -> list[str]:
-    """Scene names, optionally restricted to a split ("train", "val", "test") and/or a kind.
-
-    Raises:
-        ValueError: for an unknown split or kind.
-    """
-    if split is not None and split not in SPLIT_RANGES:
-        raise ValueError(f"unknown split {split!r}; valid splits: {sorted(SPLIT_RANGES)}")
-    if kind is not None and kind not in KINDS:
-        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)}")
-    indices = SPLIT_RANGES[split] if split else range(1, SCENES_PER_KIND + 1)
-    kinds = (kind,) if kind else KINDS
-    return [f"{k}_{i:02d}" for k in kinds for i in indices]
-
-
-def split_of(name: str) -> str:
-    """The split ("train", "val" or "test") a scene belongs to."""
-    _, index = parse_name(name)
-    return next(s for s, r in SPLIT_RANGES.items() if index in r)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -202,27 +172,11 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
     for i, (rect, rgb) in enumerate(layout.rugs):
         root.asset.add("material", name=f"rug_{i}", rgba=[*rgb, 1.0], specular=0.0)
         _box(wb, f"rug_{i}", rect, 0.0, 0.006, material=f"rug_{i}", group=GROUP_STRUCTURE)
-    t = WALL_THICKNESS
-    for i, (p0, p1, n) in enumerate(layout.walls()):
-        xs, ys = sorted((p0[0], p1[0])), sorted((p0[1], p1[1]))
-        if abs(n[0]) > 0.5:  # wall along y; outside is -n
-            x_out = p0[0] - n[0] * t
-            rect = (min(p0[0], x_out), ys[0] - t, max(p0[0], x_out), ys[1] + t)
-            skirt = (
-                min(p0[0], p0[0] + n[0] * 0.015),
-                ys[0],
-                max(p0[0], p0[0] + n[0] * 0.015),
-                ys[1],
-            )
-        else:
-            y_out = p0[1] - n[1] * t
-            rect = (xs[0] - t, min(p0[1], y_out), xs[1] + t, max(p0[1], y_out))
-            skirt = (
-                xs[0],
-                min(p0[1], p0[1] + n[1] * 0.015),
-                xs[1],
-                max(p0[1], p0[1] + n[1] * 0.015),
-            )
+    walls = layout.walls()
+    # Walls overlap at the corners; the skirting is a 15 mm strip on the inner face.
+    boxes = wall_boxes(walls, WALL_THICKNESS, overlap=WALL_THICKNESS).tolist()
+    skirts = wall_boxes(walls, -0.015).tolist()
+    for i, (rect, skirt) in enumerate(zip(boxes, skirts, strict=True)):
         _box(wb, f"wall_{i}", rect, 0.0, WALL_HEIGHT, material="wall", group=GROUP_STRUCTURE)
         _box(wb, f"skirting_{i}", skirt, 0.0, 0.08, material="skirting", group=GROUP_STRUCTURE)
     # Lights: no shadows (SPEC §1: shadows cost ~5x on a CPU).
@@ -252,7 +206,7 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
 
 def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
     w, d = layout.size
-    root.worldbody.add("camera", name=EGO_CAMERA, pos=[w / 2, d / 2, 1.5], fovy=90)
+    root.worldbody.add("camera", name=EGO_CAMERA, pos=[w / 2, d / 2, EYE_HEIGHT], fovy=90)
     extent = max(w, d) + 0.6
     root.worldbody.add(
         "camera",
@@ -270,7 +224,7 @@ def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
         "geom",
         name="agent_disc",
         type="cylinder",
-        size=[0.2, 0.01],
+        size=[AGENT_RADIUS, 0.01],
         pos=[0, 0, 2.0],
         material="agent",
         group=GROUP_MARKER,
@@ -333,6 +287,6 @@ def build(name: str, *, attempt: int | None = None) -> Scene:
     """Build scene `name` (e.g. ``"kitchen_07"``).
 
     Raises:
-        ValueError: if the name is not one of ``names()``.
+        ValueError: if the name is not one of ``mjnav.catalog.scene_names()``.
     """
     return build_from_layout(plan(name, attempt))

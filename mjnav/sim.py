@@ -11,14 +11,14 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
 from mjnav._dm import GL_HELP, engine, mjcf, wrapper
 from mjnav.catalog import CATEGORY_INDEX
-from mjnav.layout import AGENT_RADIUS, EYE_HEIGHT, GRID
+from mjnav.geometry import camera_frame, camera_xmat, segment_box_distance
+from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, GRID, VISIBILITY_DISTANCE, Pose
 from mjnav.scenes import (
     AGENT_BODY,
     EGO_CAMERA,
@@ -29,11 +29,6 @@ from mjnav.scenes import (
     MAP_CAMERA,
     Scene,
 )
-
-#: Height of the agent's body: geoms whose bounding box starts below it block the footprint.
-AGENT_HEIGHT = 1.8
-#: Horizontal distance within which a visible instance counts (AI2-THOR's visibilityDistance).
-VISIBILITY_DISTANCE = 1.5
 
 _FORK_HELP = (
     "this process was forked from a parent that had already rendered with OpenGL; EGL contexts "
@@ -47,58 +42,6 @@ _GL_PID: int | None = None
 
 class RenderingUnavailableError(RuntimeError):
     """No OpenGL context could be made for offscreen rendering."""
-
-
-@dataclass(frozen=True)
-class Pose:
-    """Agent pose: position on the floor, heading (0 = +x, CCW) and AI2-THOR horizon (down +)."""
-
-    x: float
-    y: float
-    yaw_deg: float
-    pitch_deg: float
-
-
-def camera_frame(yaw_deg: float, pitch_deg: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Forward, right and up unit vectors of the camera for a heading and a horizon angle."""
-    yaw, pitch = math.radians(yaw_deg), math.radians(pitch_deg)
-    cy, sy, cp, sp = math.cos(yaw), math.sin(yaw), math.cos(pitch), math.sin(pitch)
-    fwd = np.array([cp * cy, cp * sy, -sp])
-    right = np.array([sy, -cy, 0.0])
-    up = np.array([cy * sp, sy * sp, cp])  # right x fwd, written out (np.cross costs ~60 us)
-    return fwd, right, up
-
-
-def _segment_box_distance(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """Exact distance from segment p0-p1 to each axis-aligned box (N, 4: xmin, ymin, xmax, ymax)."""
-
-    def point_box(p: np.ndarray) -> np.ndarray:
-        dx = np.maximum(np.maximum(boxes[:, 0] - p[0], 0.0), p[0] - boxes[:, 2])
-        dy = np.maximum(np.maximum(boxes[:, 1] - p[1], 0.0), p[1] - boxes[:, 3])
-        return np.hypot(dx, dy)
-
-    dist = np.minimum(point_box(p0), point_box(p1))
-    seg = p1 - p0
-    seg_len2 = float(seg @ seg)
-    if seg_len2 == 0.0:
-        return dist
-    # Corners to the segment.
-    for cx, cy in ((0, 1), (2, 1), (2, 3), (0, 3)):
-        c = boxes[:, [cx, cy]]
-        t = np.clip(((c - p0) @ seg) / seg_len2, 0.0, 1.0)
-        proj = p0 + t[:, None] * seg
-        dist = np.minimum(dist, np.hypot(*(c - proj).T))
-    # A segment crossing a box (slab test) has distance 0.
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(seg != 0, 1.0 / np.where(seg != 0, seg, 1.0), np.inf)
-        t0 = (boxes[:, :2] - p0) * inv
-        t1 = (boxes[:, 2:] - p0) * inv
-    tmin = np.where(seg != 0, np.minimum(t0, t1), -np.inf)
-    tmax = np.where(seg != 0, np.maximum(t0, t1), np.inf)
-    inside_slab = np.where(seg != 0, True, (p0 >= boxes[:, :2]) & (p0 <= boxes[:, 2:]))
-    enter, leave = tmin.max(axis=1), tmax.min(axis=1)
-    crosses = inside_slab.all(axis=1) & (enter <= leave) & (leave >= 0.0) & (enter <= 1.0)
-    return np.where(crosses, 0.0, dist)
 
 
 class Simulator:
@@ -153,10 +96,6 @@ class Simulator:
                 self.instance_category.append(CATEGORY_INDEX[targets[inst].category])
         roots = m.body_rootid[m.geom_bodyid]
         self.geom_instance = np.array([by_root.get(int(r), -1) for r in roots], dtype=np.int32)
-        lut = np.array([*self.instance_category, -1], dtype=np.int16)
-        # Category per geom (-1 for walls and furniture); index -1 of the LUT is the "none" slot.
-        self.geom_category = lut[self.geom_instance]
-        self.instance_category_arr = np.asarray(self.instance_category, dtype=np.int16)
         # Visibility probe points: the centre of every geom of the instance.
         xpos = self.data.geom_xpos
         self.instance_points = [
@@ -201,7 +140,7 @@ class Simulator:
         )
         if not near.any():
             return True
-        d = _segment_box_distance(np.array([x0, y0]), np.array([x1, y1]), b[near])
+        d = segment_box_distance(np.array([x0, y0]), np.array([x1, y1]), b[near])
         return bool(d.min() >= r)
 
     def grid_points(self) -> np.ndarray:
@@ -298,10 +237,8 @@ class Simulator:
 
     def set_pose(self, pose: Pose) -> None:
         """Put the egocentric camera at the agent's eye with the pose's heading and horizon."""
-        fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
         self.data.cam_xpos[self._ego_id] = self.eye(pose.x, pose.y)
-        # MuJoCo cameras look along -z with +y up; columns of cam_xmat are the camera axes.
-        self.data.cam_xmat[self._ego_id] = np.stack([right, up, -fwd], axis=1).ravel()
+        self.data.cam_xmat[self._ego_id] = camera_xmat(pose.yaw_deg, pose.pitch_deg)
         self.pose = pose
 
     def render(

@@ -50,8 +50,17 @@ def test_scenes_check(capsys):
 
 
 def test_train_and_eval_help_name_the_mjnav_command(capsys):
-    for command in ("train", "eval"):
+    for command in ("train", "eval", "record", "bench"):
         with pytest.raises(SystemExit) as exit_info:
             main([command, "--help"])
         assert exit_info.value.code == 0
         assert capsys.readouterr().out.startswith(f"usage: mjnav {command} ")
+
+
+def test_a_missing_extra_is_named(capsys, monkeypatch):
+    from mjnav import cli
+
+    monkeypatch.setitem(cli._EXTRAS, "viz", ("no_such_module_for_mjnav",))
+    assert main(["record", "--help"]) == 2
+    err = capsys.readouterr().err
+    assert "'viz' extra" in err and "no_such_module_for_mjnav" in err and "mjnav[viz]" in err

@@ -1,43 +1,14 @@
-"""Scene names, splits and layouts (pure numpy, no MuJoCo)."""
+"""Layouts (pure numpy, no MuJoCo)."""
 
 from __future__ import annotations
 
 import pytest
 
-from mjnav import scenes
-from mjnav.catalog import KINDS, MIN_TARGETS, TARGETS_BY_KIND
-from mjnav.layout import ROOM_SIZES, parse_name, plan, targets_present, unfindable
+from mjnav.catalog import MIN_TARGETS, TARGETS_BY_KIND, parse_name, scene_names
+from mjnav.layout import ROOM_SIZES, plan, targets_present, unfindable
 
 
-def test_split_sizes_and_names():
-    assert len(scenes.names()) == 120
-    sizes = {s: len(scenes.names(s)) for s in ("train", "val", "test")}
-    assert sizes == {"train": 80, "val": 20, "test": 20}
-    assert set(scenes.names("train")) | set(scenes.names("val")) | set(scenes.names("test")) == set(
-        scenes.names()
-    )
-    assert scenes.names("val", "kitchen") == [f"kitchen_{i}" for i in range(21, 26)]
-    assert scenes.split_of("bathroom_26") == "test"
-    for kind in KINDS:
-        assert len(scenes.names(kind=kind)) == 30
-
-
-@pytest.mark.parametrize(
-    "bad", ["kitchen_1", "kitchen_31", "garage_01", "kitchen_00", "", "kitchen"]
-)
-def test_bad_names_raise(bad):
-    with pytest.raises(ValueError, match="scene"):
-        parse_name(bad)
-
-
-def test_bad_split_and_kind_raise():
-    with pytest.raises(ValueError, match="valid splits"):
-        scenes.names("training")
-    with pytest.raises(ValueError, match="valid kinds"):
-        scenes.names(kind="garage")
-
-
-@pytest.mark.parametrize("name", scenes.names())
+@pytest.mark.parametrize("name", scene_names())
 def test_layout_targets_and_size(name):
     layout = plan(name)
     kind, _ = parse_name(name)
@@ -57,20 +28,20 @@ def test_layout_targets_and_size(name):
 def test_layout_is_deterministic_and_varied():
     assert plan("kitchen_05") == plan("kitchen_05")
     assert plan("kitchen_05") != plan("kitchen_05", attempt=7)
-    sizes = {plan(n).size for n in scenes.names(kind="kitchen")}
+    sizes = {plan(n).size for n in scene_names(kind="kitchen")}
     assert len(sizes) > 20
-    styles = {plan(n).style.wall_rgb for n in scenes.names()}
+    styles = {plan(n).style.wall_rgb for n in scene_names()}
     assert len(styles) >= 4
-    assert any(plan(n).cut is not None for n in scenes.names())  # some L-shaped rooms
+    assert any(plan(n).cut is not None for n in scene_names())  # some L-shaped rooms
 
 
-@pytest.mark.parametrize("name", scenes.names()[::11])
+@pytest.mark.parametrize("name", scene_names()[::11])
 def test_chosen_layouts_pass_the_planning_check(name):
     assert unfindable(plan(name)) == []
 
 
 def test_floor_furniture_does_not_overlap():
-    for name in scenes.names()[::7]:
+    for name in scene_names()[::7]:
         layout = plan(name)
         # Chairs are tucked under their desk or table on purpose; everything else stands apart.
         floor = [

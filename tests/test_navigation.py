@@ -7,15 +7,7 @@ import numpy as np
 import pytest
 
 import mjnav
-from mjnav.navigation import (
-    DONE,
-    LOOK_DOWN,
-    LOOK_UP,
-    MOVE_AHEAD,
-    ROTATE_LEFT,
-    ROTATE_RIGHT,
-    LatticePose,
-)
+from mjnav.rules import Action, LatticePose
 
 
 def brute_force_length(nav, start: LatticePose, category: int, limit: int) -> int | None:
@@ -27,8 +19,8 @@ def brute_force_length(nav, start: LatticePose, category: int, limit: int) -> in
         for lp in frontier:
             if nav.visible(lp, category):
                 return depth
-            for cand in (lp.moved(), lp.turned(1), lp.turned(-1), lp.looked(1), lp.looked(-1)):
-                if cand in seen or not -1 <= cand.pitch <= 2:
+            for cand in (lp.after(a) for a in Action if a != Action.DONE):
+                if cand in seen:  # a look past the limits gives lp itself, seen already
                     continue
                 moved = (cand.x, cand.y) != (lp.x, lp.y)
                 if moved and not nav.sim.path_free(lp.x, lp.y, cand.x, cand.y):
@@ -42,14 +34,10 @@ def brute_force_length(nav, start: LatticePose, category: int, limit: int) -> in
 def replay(nav, start: LatticePose, actions: list[int]) -> LatticePose:
     lp = start
     for a in actions:
-        if a == MOVE_AHEAD:
-            n = lp.moved()
+        n = lp.after(a)
+        if a == Action.MOVE_AHEAD:
             assert nav.sim.path_free(lp.x, lp.y, n.x, n.y)
-            lp = n
-        elif a in (ROTATE_LEFT, ROTATE_RIGHT):
-            lp = lp.turned(1 if a == ROTATE_LEFT else -1)
-        elif a in (LOOK_UP, LOOK_DOWN):
-            lp = lp.looked(-1 if a == LOOK_UP else 1)
+        lp = n
     return lp
 
 
@@ -114,7 +102,7 @@ def test_oracle_reaches_sr_and_spl_one_on_episode_list(split):
 def test_oracle_replans_from_mid_episode():
     env = gym.make(mjnav.ENV_ID, scenes="kitchen_05", observations=("target",), render_size=32)
     obs, info = env.reset(seed=3)
-    for a in (ROTATE_LEFT, MOVE_AHEAD, ROTATE_LEFT):
+    for a in (Action.ROTATE_LEFT, Action.MOVE_AHEAD, Action.ROTATE_LEFT):
         obs, _, _, _, info = env.step(a)
     agent = mjnav.ShortestPathAgent(env)
     done = False
@@ -122,7 +110,7 @@ def test_oracle_replans_from_mid_episode():
         action = agent.act(obs, info)
         obs, _, term, trunc, info = env.step(action)
         done = term or trunc
-    assert action == DONE and info["success"]
+    assert action == Action.DONE and info["success"]
     env.close()
 
 

@@ -16,7 +16,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_import_mjnav_pulls_in_neither_torch_nor_rerun():
     code = (
         "import sys, gymnasium as gym, mjnav\n"
-        "env = gym.make('mjnav/ObjectNav-v0', scenes='bathroom_01', render_size=32)\n"
+        "env = gym.make(mjnav.ENV_ID, scenes='bathroom_01', render_size=32)\n"
         "env.reset(seed=0); env.step(mjnav.Action.MOVE_AHEAD); env.close()\n"
         "bad = [m for m in ('torch', 'rerun', 'agents', 'viz') if m in sys.modules]\n"
         "assert not bad, bad\n"

@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from mjnav import scenes
-from mjnav.catalog import CATEGORY_INDEX
+from mjnav.catalog import CATEGORY_INDEX, scene_names
 
 
-@pytest.mark.parametrize("name", scenes.names())
+@pytest.mark.parametrize("name", scene_names())
 def test_every_scene_compiles_and_every_target_is_findable(name, world_cache):
     world = world_cache(name)
     sim, nav = world.sim, world.nav

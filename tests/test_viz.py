@@ -3,78 +3,22 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 import pytest
 
 pytest.importorskip("rerun")
 
-from rerun.chunk import RrdReader
+from rrd_helpers import REPO, RERUN_CLI, make_env, read_rrd, run_episode, verify
 
 import mjnav
 from viz import RecordingPathError, RerunRecorder, TrainingLogger
-from viz import record as record_cli
 from viz.episode import camera_rotation
 from viz.snapshot import composite
-
-REPO = Path(__file__).resolve().parents[1]
-RERUN_CLI = shutil.which("rerun", path=str(Path(sys.executable).parent)) or shutil.which("rerun")
-INDEXES = ("episode", "step", "train_step")
-ALL_OBS = ("rgb", "target", "depth", "segmentation", "detections")
-
-
-def make_env(**kw) -> gym.Env:
-    kw.setdefault("scenes", "kitchen_01")
-    return gym.make("mjnav/ObjectNav-v0", observations=ALL_OBS, render_size=64, **kw)
-
-
-def read_rrd(path: Path) -> dict[str, dict[str, list]]:
-    """Per entity path: every column (index and data) over all its chunks, rows sorted by step."""
-    out: dict[str, dict[str, list]] = {}
-    rows: dict[str, int] = {}
-    for chunk in RrdReader(path).stream():
-        batch = chunk.to_record_batch()
-        cols = out.setdefault(chunk.entity_path, {})
-        before, n = rows.get(chunk.entity_path, 0), chunk.num_rows
-        # Index columns (timelines) and component columns ("Archetype:field"), not row ids.
-        names = [f.name for f in batch.schema if f.name in INDEXES or ":" in f.name]
-        for name in names:
-            cols.setdefault(name, [None] * before).extend(batch.column(name).to_pylist())
-        for name in set(cols) - set(names):
-            cols[name].extend([None] * n)
-        rows[chunk.entity_path] = before + n
-    for cols in out.values():
-        if "step" in cols and all(s is not None for s in cols["step"]):
-            order = np.argsort(cols["step"], kind="stable")
-            for name in cols:
-                cols[name] = [cols[name][i] for i in order]
-    return out
-
-
-def verify(path: Path) -> None:
-    if RERUN_CLI is None:
-        pytest.skip("rerun CLI not found")
-    res = subprocess.run(
-        [RERUN_CLI, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120
-    )
-    assert res.returncode == 0, res.stdout + res.stderr
-
-
-def run_episode(env, agent, seed=None):
-    obs, info = env.reset(seed=seed)
-    agent.reset()
-    infos = [info]
-    while True:
-        obs, _, terminated, truncated, info = env.step(agent.act(obs, info))
-        infos.append(info)
-        if terminated or truncated:
-            return infos
 
 
 def test_recording_reads_back(tmp_path):
@@ -149,67 +93,13 @@ def test_camera_rotation_points_forward():
     assert down[2] < 0  # positive pitch looks down (AI2-THOR horizon)
 
 
-class InterruptingAgent:
-    """An oracle that raises KeyboardInterrupt (a simulated Ctrl-C) at its n-th action."""
-
-    def __init__(self, env, n: int):
-        self.inner, self.n, self.calls = mjnav.ShortestPathAgent(env), n, 0
-
-    def reset(self):
-        self.inner.reset()
-
-    def act(self, obs, info):
-        self.calls += 1
-        if self.calls == self.n:
-            raise KeyboardInterrupt
-        return self.inner.act(obs, info)
-
-
-def test_ctrl_c_keeps_completed_episodes(tmp_path, monkeypatch, capsys):
-    path = tmp_path / "interrupted.rrd"
-    made = {}
-
-    def fake_make_agent(spec, env, seed=None):
-        probe = mjnav.ShortestPathAgent(env)
-        env.reset(seed=0)
-        # Interrupt three actions into the second episode.
-        first = len(run_episode(env, probe, seed=0)) - 1
-        made["first_len"] = first
-        made["agent"] = InterruptingAgent(env, first + 3)
-        return made["agent"]
-
-    monkeypatch.setattr(record_cli, "make_agent", fake_make_agent)
-    args = [
-        "--scenes",
-        "kitchen_01",
-        "--episodes",
-        "3",
-        "--out",
-        str(path),
-        "--size",
-        "64",
-        "--quiet",
-    ]
-    status = record_cli.main(args)
-    assert status == 130
-    assert "interrupted" in capsys.readouterr().err
-    assert path.exists() and not Path(str(path) + ".partial").exists()
-    data = read_rrd(path)
-    rgb = data["/world/agent/camera/rgb"]
-    # Exactly the first episode: its reset frame and its steps, nothing of the second.
-    assert set(rgb["episode"]) == {0}
-    assert len(rgb["step"]) == made["first_len"] + 1
-    assert len(data["/episodes/success"]["step"]) == 1
-    verify(path)
-
-
 def test_hard_kill_leaves_recoverable_partial(tmp_path):
     path = tmp_path / "killed.rrd"
     script = textwrap.dedent(
         f"""
         import os, gymnasium as gym, mjnav
         from viz import RerunRecorder
-        env = RerunRecorder(gym.make("mjnav/ObjectNav-v0", scenes="kitchen_01", render_size=32),
+        env = RerunRecorder(gym.make(mjnav.ENV_ID, scenes="kitchen_01", render_size=32),
                             {str(path)!r}, map_size=64)
         agent = mjnav.ShortestPathAgent(env)
         obs, info = env.reset(seed=0)
@@ -244,7 +134,7 @@ def test_hard_kill_leaves_recoverable_partial(tmp_path):
     verify(fixed)
 
 
-def test_unwritable_path_fails_before_work(tmp_path, capsys):
+def test_unwritable_path_fails_before_work(tmp_path):
     blocker = tmp_path / "a_file"
     blocker.write_text("not a folder")
     bad = blocker / "out.rrd"
@@ -252,41 +142,6 @@ def test_unwritable_path_fails_before_work(tmp_path, capsys):
         RerunRecorder(make_env(), bad)
     with pytest.raises(RecordingPathError, match=r"\.rrd"):
         RerunRecorder(make_env(), tmp_path / "out.mp4")
-    # The CLI reports it before building any scene (a bad scene name would fail later).
-    status = record_cli.main(["--scenes", "no_such_scene", "--out", str(bad), "--quiet"])
-    assert status == 2
-    err = capsys.readouterr().err
-    assert "cannot write" in err and str(bad) in err
-
-
-def test_cli_random_agent_and_bad_checkpoint(tmp_path, capsys):
-    out = tmp_path / "random.rrd"
-    args = ["--scenes", "bathroom_01", "--agent", "random", "--episodes", "2", "--out", str(out)]
-    assert (
-        record_cli.main(
-            [*args, "--size", "32", "--max-steps", "4", "--jpeg-quality", "0", "--quiet"]
-        )
-        == 0
-    )
-    data = read_rrd(out)
-    assert set(data["/world/agent/camera/rgb"]["episode"]) == {0, 1}
-    assert "wrote 2 episode(s)" in capsys.readouterr().err
-    status = record_cli.main(
-        ["--agent", "checkpoint:/no/such.pt", "--out", str(tmp_path / "c.rrd")]
-    )
-    assert status == 2
-    assert "checkpoint file not found" in capsys.readouterr().err
-
-
-def test_python_m_entry_point(tmp_path):
-    res = subprocess.run(
-        [sys.executable, "-m", "viz.record", "--help"],
-        cwd=REPO,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
-    assert res.returncode == 0 and "--jpeg-quality" in res.stdout
 
 
 def test_training_logger(tmp_path):

@@ -15,9 +15,8 @@ from typing import Any
 
 import gymnasium as gym
 
-import mjnav  # noqa: F401 - registers the env
-from mjnav.oracle import RandomAgent
-from viz.record import RECORD_OBSERVATIONS
+from mjnav import ENV_ID, OBSERVATION_KEYS
+from mjnav.episodes import RandomAgent
 from viz.wrapper import RerunRecorder
 
 
@@ -48,11 +47,16 @@ def measure(
 
     Returns:
         File size per 100 ticks (MB), the bare env's ms per step and the recording overhead.
+
+    Raises:
+        ValueError: for fewer than 100 steps (only whole episodes are recorded).
     """
+    if steps < 100:
+        raise ValueError(f"steps must be >= 100 (one whole 100-step episode), got {steps}")
     make = dict(
-        scenes=scene, observations=RECORD_OBSERVATIONS, render_size=size, max_episode_steps=100
+        scenes=scene, observations=OBSERVATION_KEYS, render_size=size, max_episode_steps=100
     )
-    env = gym.make("mjnav/ObjectNav-v0", **make)
+    env = gym.make(ENV_ID, **make)
     _run(env, 20, seed)  # warm-up: compile the scene, create GL contexts
     t0 = time.perf_counter()
     _run(env, steps, seed)

@@ -25,9 +25,9 @@ import numpy as np
 import rerun as rr
 
 from mjnav.catalog import CATEGORIES
-from mjnav.config import Action
-from mjnav.layout import EYE_HEIGHT
-from mjnav.sim import camera_frame
+from mjnav.geometry import camera_frame
+from mjnav.metrics import spl as spl_of
+from mjnav.rules import EYE_HEIGHT, Action
 from viz.rrd import RrdWriter
 from viz.scene import annotation_context, encode_image, render_map, room_geometry, world_of
 
@@ -286,7 +286,7 @@ class EpisodeLogger:
         w = self.writer
         success = bool(info["success"])
         length, optimal = int(info["episode_length"]), int(info["optimal_length"])
-        spl = success * optimal / max(length, optimal) if optimal > 0 else float("nan")
+        spl = spl_of([success], [optimal], [length]) if optimal > 0 else float("nan")
         w.log("episodes/success", rr.Scalars(float(success)))
         w.log("episodes/length", rr.Scalars(float(length)))
         if optimal > 0:

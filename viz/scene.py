@@ -13,8 +13,8 @@ import rerun as rr
 from PIL import Image
 
 from mjnav.catalog import CATEGORIES
+from mjnav.rules import Pose
 from mjnav.scenes import GROUP_OBJECTS, GROUP_STRUCTURE
-from mjnav.sim import Pose
 
 #: Colour of the target instances' boxes and labels.
 TARGET_COLOR = (255, 200, 0, 255)

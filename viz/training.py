@@ -25,6 +25,7 @@ from typing import Any
 
 import rerun as rr
 
+from mjnav.episodes import EpisodeRecord, run_episode
 from viz.blueprint import training_blueprint
 from viz.episode import EpisodeLogger
 from viz.rrd import RrdWriter
@@ -116,7 +117,7 @@ class TrainingLogger:
         step: int,
         seed: int | None = None,
         options: dict[str, Any] | None = None,
-    ) -> dict[str, Any]:
+    ) -> EpisodeRecord:
         """Run one episode of `agent` in `env` and log it at training step `step`.
 
         Args:
@@ -127,30 +128,25 @@ class TrainingLogger:
             options: Passed to ``env.reset``.
 
         Returns:
-            The final ``info`` of the episode, plus ``return``.
+            The episode's record (``mjnav.episodes.EpisodeRecord``: success, length, return...).
         """
         if self._episodes is None:
             self._episodes = EpisodeLogger(self.writer, jpeg_quality=self.jpeg_quality)
         self.flush()
         log = self._episodes
-        obs, info = env.reset(seed=seed, options=options)
-        if hasattr(agent, "reset"):
-            agent.reset()
-        try:
+
+        def begin(obs: Any, info: dict[str, Any]) -> None:
             log.begin(env, obs, info, train_step=int(step))
-            total = 0.0
-            while True:
-                action = agent.act(obs, info)
-                obs, reward, terminated, truncated, info = env.step(action)
-                total += float(reward)
-                log.step(obs, action, reward, terminated, truncated, info)
-                if terminated or truncated:
-                    break
+
+        try:
+            record = run_episode(
+                env, agent, seed=seed, options=options, on_reset=begin, on_step=log.step
+            )
         except BaseException:
             log.abort()
             raise
         self._since_flush = 0
-        return {**info, "return": total}
+        return record
 
     def close(self) -> None:
         """Write what is buffered and finalize the file (idempotent)."""

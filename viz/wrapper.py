@@ -21,7 +21,7 @@ class RerunRecorder(gym.Wrapper):
     the wrapper in a ``finally``); until then it is ``<path>.partial``.
 
     Args:
-        env: An ``mjnav/ObjectNav-v0`` env (wrappers are fine). Depth, segmentation and
+        env: An ``mjnav.ENV_ID`` env (wrappers are fine). Depth, segmentation and
             detections are logged when its observations include them.
         path: Target ``.rrd`` file, checked before anything is simulated.
         jpeg_quality: JPEG quality (1-100) of the ego RGB; None or 0 logs raw pixels.
@@ -34,7 +34,7 @@ class RerunRecorder(gym.Wrapper):
         RecordingPathError: if `path` cannot be written.
 
     Example:
-        >>> env = RerunRecorder(gym.make("mjnav/ObjectNav-v0", scenes="kitchen_01"), "ep.rrd")
+        >>> env = RerunRecorder(gym.make(mjnav.ENV_ID, scenes="kitchen_01"), "ep.rrd")
         >>> obs, info = env.reset(seed=0)  # ... env.step(...) until the episode ends
         >>> env.close()
     """

@@ -7,8 +7,8 @@ except ImportError as err:  # pragma: no cover - depends on the install
         "agents.crest needs PyTorch; install the agent extra: pip install 'mjnav[agent]'"
     ) from err
 
-from agents.crest.config import CrestConfig
-from agents.crest.factory import (
+from agents.crest.model.config import CrestConfig
+from agents.crest.model.factory import (
     VARIANT_FIELDS,
     VARIANTS,
     build_policy,
@@ -16,13 +16,8 @@ from agents.crest.factory import (
     make_policy,
     variant_config,
 )
-from agents.crest.policy import (
-    ActResult,
-    CrestPolicy,
-    RandomPolicy,
-    RecurrentPolicy,
-    RecurrentState,
-)
+from agents.crest.model.policy import CrestPolicy
+from agents.crest.model.recurrent import ActResult, RecurrentPolicy, RecurrentState
 
 __all__ = [
     "VARIANTS",
@@ -30,7 +25,6 @@ __all__ = [
     "ActResult",
     "CrestConfig",
     "CrestPolicy",
-    "RandomPolicy",
     "RecurrentPolicy",
     "RecurrentState",
     "build_policy",

@@ -11,8 +11,11 @@ import torch
 import torch.nn.functional as F
 from gymnasium import spaces
 
-from agents.crest import checkpoint as ckpt
-from agents.crest.policy import RecurrentPolicy
+from agents.crest.model.recurrent import RecurrentPolicy
+from agents.crest.rl import checkpoint as ckpt
+from agents.crest.rl.envs import OBSERVATIONS
+from mjnav import Action
+from mjnav.observations import observation_space
 
 
 class CrestAgent:
@@ -41,6 +44,7 @@ class CrestAgent:
         """Forget the episode (call after ``env.reset``)."""
         self.state = self.policy.initial_state(1)
         self._start = True
+        self._prev_action = torch.zeros(1, dtype=torch.long)
 
     @torch.no_grad()
     def act(self, obs: dict[str, Any], info: dict[str, Any] | None = None) -> int:
@@ -62,20 +66,21 @@ class CrestAgent:
                 v = v.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1)
             batch[key] = v
         start = torch.tensor([self._start])
-        res = self.policy.act(batch, self.state, start, deterministic=self.deterministic)
-        self.state = res.state
+        res = self.policy.act(
+            batch,
+            self.state,
+            start,
+            deterministic=self.deterministic,
+            prev_action=self._prev_action,
+        )
+        self.state, self._prev_action = res.state, res.action.cpu()
         self._start = False
         return int(res.action[0])
 
 
-def policy_space(doc: dict[str, Any], base: spaces.Dict | None = None) -> spaces.Dict:
+def policy_space(doc: dict[str, Any]) -> spaces.Dict:
     """The observation space a checkpoint's policy was built for (rgb at its render size)."""
-    size = int(doc["env"]["render_size"])
-    out: dict[str, spaces.Space] = dict(base.spaces) if base is not None else {}
-    out["rgb"] = spaces.Box(0, 255, (size, size, 3), np.uint8)
-    out["target"] = spaces.Discrete(22)
-    out["detections"] = spaces.Box(0.0, 1.0, (22, 6), np.float32)
-    return spaces.Dict(out)
+    return observation_space(OBSERVATIONS, int(doc["env"]["render_size"]))
 
 
 def load_agent(
@@ -95,7 +100,7 @@ def load_agent(
     """
     doc = ckpt.load(path)
     space = policy_space(doc)
-    policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(6))
+    policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(len(Action)))
     if env is not None:
         have = set(env.observation_space.spaces)
         missing = [k for k in policy.obs_keys if k not in have]

@@ -12,18 +12,16 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-
-from mjnav.episodes import generate, run_episodes, spread
-from mjnav.layout import parse_name
-from mjnav.oracle import RandomAgent
+from agents.crest.rl.envs import OBSERVATIONS, make_eval_env
+from mjnav.catalog import parse_name, resolve_scenes
+from mjnav.episodes import RandomAgent, ShortestPathAgent, generate, load, run_episodes, spread
+from mjnav.fileio import atomic_write
 
 #: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
 TRAIN_SAMPLE_SEED = 7
@@ -37,15 +35,11 @@ def episode_list(
     Raises:
         ValueError: unknown split, or ``train`` without ``train_scenes``.
     """
-    import mjnav
-
     if split == "train":
         if not train_scenes:
             raise ValueError(
                 "split 'train' needs the training scenes (from the checkpoint or --scenes)"
             )
-        from mjnav.config import resolve_scenes
-
         names = resolve_scenes(
             list(train_scenes) if not isinstance(train_scenes, str) else train_scenes
         )
@@ -58,32 +52,15 @@ def episode_list(
     if split not in ("val", "test"):
         raise ValueError(f"unknown split {split!r}; valid: train, val, test")
     try:
-        eps = mjnav.episodes.load(split)
+        eps = load(split)
     except FileNotFoundError:
         per_kind = 250 if n is None else math.ceil(n / 4)
         print(
             f"warning: no shipped {split} episode list; generating {per_kind} per kind",
             file=sys.stderr,
         )
-        eps = mjnav.episodes.generate(split, per_kind=per_kind)
+        eps = generate(split, per_kind=per_kind)
     return spread(eps, n)
-
-
-def make_eval_env(
-    observations: Sequence[str], render_size: int, max_steps: int | None, scenes: Any = "all"
-) -> gym.Env:
-    """A single env for replaying fixed episodes (optimal lengths come from the list)."""
-    import mjnav  # noqa: F401 - registers the env
-
-    return gym.make(
-        "mjnav/ObjectNav-v0",
-        scenes=scenes,
-        observations=tuple(observations),
-        render_size=render_size,
-        max_episode_steps=max_steps,
-        compute_optimal_length=False,
-        disable_env_checker=True,
-    )
 
 
 #: Program name in usage and help when run as a module (``mjnav eval`` passes its own).
@@ -142,6 +119,129 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     return p
 
 
+def evaluate(
+    agent_kind: str,
+    *,
+    split: str,
+    checkpoint: str | None = None,
+    episodes: int | None = None,
+    scenes: Sequence[str] | str | None = None,
+    max_steps: int | None = None,
+    size: int | None = None,
+    seed: int = 0,
+    sample: bool = False,
+    name: str | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """Run one agent over a fixed episode list; the summary (``mjnav eval --json``'s document).
+
+    Args:
+        agent_kind: ``checkpoint``, ``random`` or ``oracle``.
+        split: ``train``, ``val`` or ``test`` (see the module docstring for the lists).
+        checkpoint: Path of a ``last.pt`` / ``best.pt`` (for ``checkpoint``).
+        episodes: First N episodes of the list, spread across kinds (None: all).
+        scenes: Training scenes for ``split="train"`` (default: the checkpoint's).
+        max_steps: Step limit per episode (None: the env's own limits).
+        size: Render size for random/oracle (default 64; a checkpoint brings its own).
+        seed: Seed of the random agent and of ``sample``.
+        sample: Sample actions instead of greedy (a diagnostic, not the protocol).
+        name: Row name (default: the variant, or the agent kind).
+        progress_bar: Show a tqdm bar (episodes done, successes) on stderr.
+
+    Raises:
+        ValueError: bad split or scenes, or an unreadable checkpoint (``CheckpointError``).
+    """
+    import torch
+
+    from agents.crest.rl import checkpoint as ckpt
+    from mjnav.metrics import summarize_by_kind
+
+    if agent_kind == "checkpoint":
+        if not checkpoint:
+            raise ValueError("agent 'checkpoint' needs a checkpoint path")
+        doc = ckpt.load(checkpoint)
+        train_scenes = scenes or doc["env"]["scenes"]
+        size = int(doc["env"]["render_size"])
+        observations = OBSERVATIONS
+    elif agent_kind in ("random", "oracle"):
+        train_scenes = scenes
+        size = size or 64
+        observations = ("target",)  # random and oracle need no image: nothing is rendered
+    else:
+        raise ValueError(f"unknown agent {agent_kind!r}; valid: checkpoint, random, oracle")
+    if isinstance(train_scenes, str) and "," in train_scenes:
+        train_scenes = [s.strip() for s in train_scenes.split(",") if s.strip()]
+    eps = episode_list(split, episodes, train_scenes=train_scenes)
+    env = make_eval_env(observations, size, max_steps)
+    try:
+        if agent_kind == "checkpoint":
+            from agents.crest.agent import load_agent
+
+            torch.manual_seed(seed)
+            agent: Any = load_agent(checkpoint, env, deterministic=not sample)
+            name = name or f"{doc['variant']}{' sampled' if sample else ''}"
+        elif agent_kind == "random":
+            agent, name = RandomAgent(seed=seed), name or "random"
+        else:
+            agent, name = ShortestPathAgent(env), name or "oracle"
+        bar = _ProgressBar(len(eps), f"eval {split}") if progress_bar else None
+        try:
+            records = run_episodes(env, agent, eps, progress=bar)
+        finally:
+            if bar is not None:
+                bar.close()
+    finally:
+        env.close()
+    return {
+        **summarize_by_kind(records),
+        "split": split,
+        "agent": agent_kind,
+        "name": name,
+        "greedy": not sample,
+        "checkpoint": checkpoint,
+        "max_steps": max_steps,
+        "records": records,
+    }
+
+
+class _ProgressBar:
+    """tqdm over episodes with the running success count (a no-op without tqdm)."""
+
+    def __init__(self, total: int, desc: str):
+        try:
+            from tqdm import tqdm
+        except ImportError:  # pragma: no cover - tqdm ships with the agent extra
+            self._bar = None
+        else:
+            self._bar = tqdm(total=total, unit="ep", desc=desc, file=sys.stderr)
+        self._successes = 0
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        self._successes += bool(record["success"])
+        if self._bar is not None:
+            self._bar.update(1)
+            self._bar.set_postfix(success=f"{self._successes}/{self._bar.n}", refresh=False)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def format_result(result: dict[str, Any]) -> str:
+    """The result as the paper's Table 1 layout, overall and per scene kind."""
+    from mjnav.metrics import format_table
+
+    rows = {result["name"]: result}
+    rows.update({f"  {k}": v for k, v in result["per_kind"].items()})
+    return format_table(rows, title=f"split {result['split']}, {len(result['records'])} episodes")
+
+
+def write_json(result: dict[str, Any], path: str | Path) -> None:
+    """Write `result` atomically as strict JSON (NaN, e.g. an empty L>=5 SPL, as null)."""
+    with atomic_write(path) as f:
+        f.write(json.dumps(_finite(result), indent=1, default=str) + "\n")
+
+
 def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     """Entry point of ``python -m agents.crest.evaluate`` / ``mjnav eval``; returns the status."""
     args = build_parser(prog).parse_args(argv)
@@ -158,93 +258,32 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
 
     import torch
 
-    from agents.crest import checkpoint as ckpt
-    from mjnav.metrics import format_table, summarize_by_kind
-
     torch.set_num_threads(max(1, args.threads))
-
-    doc = None
-    if agent_kind == "checkpoint":
-        try:
-            doc = ckpt.load(args.checkpoint)
-        except ckpt.CheckpointError as err:
-            print(f"error: {err}", file=sys.stderr)
-            return 2
-        train_scenes = args.scenes or doc["env"]["scenes"]
-        size = int(doc["env"]["render_size"])
-        observations = ("rgb", "target", "detections")
-    else:
-        train_scenes = args.scenes
-        size = args.size or 64
-        observations = ("target",)  # random and oracle need no image: nothing is rendered
-    if isinstance(train_scenes, str) and "," in train_scenes:
-        train_scenes = [s.strip() for s in train_scenes.split(",") if s.strip()]
-    try:
-        episodes = episode_list(args.split, args.episodes, train_scenes=train_scenes)
-    except ValueError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    env = make_eval_env(observations, size, args.max_steps)
-    if agent_kind == "checkpoint":
-        from agents.crest.agent import load_agent
-
-        torch.manual_seed(args.seed)
-        agent: Any = load_agent(args.checkpoint, env, deterministic=not args.sample)
-        name = args.name or f"{doc['variant']}{' sampled' if args.sample else ''}"
-    elif agent_kind == "random":
-        agent, name = RandomAgent(seed=args.seed), args.name or "random"
-    else:
-        import mjnav
-
-        agent, name = mjnav.ShortestPathAgent(env), args.name or "oracle"
-
-    bar = None
-    if not args.quiet:
-        try:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(episodes), unit="ep", desc=f"eval {args.split}", file=sys.stderr)
-        except ImportError:  # pragma: no cover
-            bar = None
-    succ = [0]
-
-    def progress(rec: dict[str, Any]) -> None:
-        succ[0] += rec["success"]
-        if bar is not None:
-            bar.update(1)
-            bar.set_postfix(success=f"{succ[0]}/{bar.n}", refresh=False)
-
     t0 = time.perf_counter()
     try:
-        records = run_episodes(env, agent, episodes, progress=progress)
+        result = evaluate(
+            agent_kind,
+            split=args.split,
+            checkpoint=args.checkpoint,
+            episodes=args.episodes,
+            scenes=args.scenes,
+            max_steps=args.max_steps,
+            size=args.size,
+            seed=args.seed,
+            sample=args.sample,
+            name=args.name,
+            progress_bar=not args.quiet,
+        )
+    except ValueError as err:  # CheckpointError is a ValueError
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("\ninterrupted", file=sys.stderr)
         return 130
-    finally:
-        if bar is not None:
-            bar.close()
-        env.close()
-    summary = summarize_by_kind(records)
-    rows = {name: summary}
-    rows.update({f"  {k}": v for k, v in summary["per_kind"].items()})
-    print(format_table(rows, title=f"split {args.split}, {len(records)} episodes"))
+    print(format_result(result))
     print(f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr)
     if args.json_out:
-        out = {
-            **summary,
-            "split": args.split,
-            "agent": agent_kind,
-            "name": name,
-            "greedy": not args.sample,
-            "checkpoint": args.checkpoint,
-            "max_steps": args.max_steps,
-            "records": records,
-        }
-        path = Path(args.json_out)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(_finite(out), indent=1, default=str) + "\n")
-        os.replace(tmp, path)
+        write_json(result, args.json_out)
     return 0
 
 

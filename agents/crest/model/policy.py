@@ -1,0 +1,97 @@
+"""``CrestPolicy``: a visual encoder (CResT, VTNet or SAVN) followed by the navigation head."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from agents.crest.model.config import CrestConfig
+from agents.crest.model.head import NavigationHead
+from agents.crest.model.recurrent import RecurrentPolicy, RecurrentState
+
+
+class CrestPolicy(RecurrentPolicy):
+    """A visual encoder (CResT, VTNet or SAVN) followed by the navigation head."""
+
+    def __init__(
+        self,
+        config: CrestConfig,
+        encoder: nn.Module,
+        num_actions: int,
+        obs_keys: tuple[str, ...],
+        variant: str = "custom",
+        row_dim: int = 6,
+    ) -> None:
+        """Assemble the policy (use ``agents.crest.make_policy`` rather than this).
+
+        Args:
+            config: The configuration it was built from.
+            encoder: Module mapping an observation dict [N, ...] to tokens [N, n, d], with
+                ``num_tokens`` and ``token_dim`` attributes.
+            num_actions: Size of the action space.
+            obs_keys: Observation keys the encoder reads.
+            variant: Name of the variant (for logs and checkpoints).
+            row_dim: Width of a detection row (read by ``config.target_shortcut``).
+        """
+        super().__init__()
+        self.config = config
+        self.variant = variant
+        self.num_actions = num_actions
+        self.obs_keys = obs_keys
+        self.encoder = encoder
+        self.head = NavigationHead(
+            encoder.num_tokens,
+            encoder.token_dim,
+            num_actions,
+            state_mlp=config.state_mlp,
+            state_dropout=config.state_dropout,
+            action_embed_dim=config.action_embed_dim,
+            lstm_hidden=config.lstm_hidden,
+            lstm_layers=config.lstm_layers,
+            critic_hidden=config.critic_hidden,
+            prev_action_input=config.prev_action_input,
+            extra_dim=config.target_shortcut,
+        )
+        self.target_shortcut: nn.Module | None = None
+        if config.target_shortcut:
+            if "detections" not in obs_keys:
+                raise ValueError("target_shortcut needs the 'detections' observation")
+            self.target_shortcut = nn.Sequential(
+                nn.Linear(row_dim, config.target_shortcut), nn.ReLU()
+            )
+
+    def initial_state(self, batch_size: int) -> RecurrentState:
+        """Zero LSTM state and previous-action probabilities for ``batch_size`` envs."""
+        return self.head.initial_state(batch_size, self.device)
+
+    def encode(self, obs: Mapping[str, Any]) -> Tensor:
+        """LSTM inputs but the action, [N, state_dim + extra_dim], of observations [N, ...]."""
+        return self._features(self.obs_to_tensors(obs))
+
+    def _features(self, flat: Mapping[str, Tensor]) -> Tensor:
+        feats = self.head.embed_state(self.encoder(flat))
+        if self.target_shortcut is None:
+            return feats
+        det, target = flat["detections"], flat["target"].long()
+        row = det[torch.arange(det.shape[0], device=det.device), target]
+        return torch.cat((feats, self.target_shortcut(row)), dim=-1)
+
+    def forward_sequence(
+        self,
+        obs: Mapping[str, Any],
+        state: RecurrentState,
+        episode_start: Tensor | np.ndarray | None = None,
+        prev_action: Tensor | np.ndarray | None = None,
+    ) -> tuple[Tensor, Tensor, RecurrentState]:
+        """See ``RecurrentPolicy.forward_sequence``."""
+        tensors = self.obs_to_tensors(obs)
+        T, B = tensors["rgb"].shape[:2]
+        flat = {k: v.reshape(T * B, *v.shape[2:]) for k, v in tensors.items()}
+        feats = self._features(flat).reshape(T, B, -1)
+        es = self._episode_start(episode_start, (T, B))
+        pa = None if prev_action is None else torch.as_tensor(prev_action, device=self.device)
+        return self.head.unroll(feats, state, es, pa)

@@ -1,0 +1,126 @@
+"""Training checkpoints: atomic writes, ``weights_only`` loading, and clear errors for bad files."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from gymnasium import spaces
+
+from agents.crest.model.config import CrestConfig
+from agents.crest.model.factory import build_policy
+from agents.crest.model.policy import CrestPolicy
+from mjnav.fileio import atomic_write
+
+#: Marks a file as ours (a stray ``.pt`` gets a clear error, not a KeyError).
+FORMAT = "mjnav-crest-checkpoint"
+VERSION = 1
+_REQUIRED = ("format", "version", "variant", "model_config", "train_config", "env", "model")
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be read, is not ours, or does not fit the requested run."""
+
+
+def rng_state(np_rng: np.random.Generator) -> dict[str, Any]:
+    """torch, numpy-Generator and ``random`` states as tensors and strings (weights_only-safe)."""
+    state: dict[str, Any] = {
+        "torch": torch.get_rng_state(),
+        "numpy": json.dumps(np_rng.bit_generator.state),
+        "python": torch.tensor(random.getstate()[1], dtype=torch.int64),
+    }
+    if torch.cuda.is_available() and torch.cuda.is_initialized():
+        state["cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def set_rng_state(state: dict[str, Any], np_rng: np.random.Generator) -> None:
+    """Restore what ``rng_state`` saved."""
+    torch.set_rng_state(state["torch"])
+    np_rng.bit_generator.state = json.loads(state["numpy"])
+    random.setstate((3, tuple(int(v) for v in state["python"].tolist()), None))
+    if "cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["cuda"])
+
+
+def save(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
+    """Write ``payload`` to ``path`` atomically: a temp file next to it, then ``os.replace``.
+
+    A crash mid-write leaves the previous checkpoint intact (never a truncated file).
+    """
+    path = Path(path)
+    with atomic_write(path, "wb", fsync=True) as f:
+        torch.save({"format": FORMAT, "version": VERSION, **payload}, f)
+    return path
+
+
+def load(path: str | os.PathLike[str], map_location: str | torch.device = "cpu") -> dict[str, Any]:
+    """Read a checkpoint with ``torch.load(weights_only=True)`` and check its layout.
+
+    Raises:
+        CheckpointError: missing, unreadable/corrupt, not an mjnav CResT checkpoint, or a newer
+            format version.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"checkpoint not found: {path}")
+    try:
+        doc = torch.load(path, map_location=map_location, weights_only=True)
+    except Exception as err:  # torch raises many kinds for a damaged file
+        raise CheckpointError(
+            f"cannot read checkpoint {path}: the file is corrupt, truncated or not a torch "
+            f"checkpoint ({type(err).__name__}: {str(err).splitlines()[0] if str(err) else ''})"
+        ) from err
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise CheckpointError(
+            f"{path} is not an mjnav CResT checkpoint (no format={FORMAT!r} marker); "
+            "give a last.pt or best.pt written by agents.crest.train"
+        )
+    if not isinstance(doc.get("version"), int) or doc["version"] > VERSION:
+        raise CheckpointError(
+            f"{path} has checkpoint version {doc.get('version')!r}; this code reads <= {VERSION}"
+        )
+    missing = [k for k in _REQUIRED if k not in doc]
+    if missing:
+        raise CheckpointError(f"checkpoint {path} lacks {missing}")
+    return doc
+
+
+def model_config(doc: dict[str, Any]) -> CrestConfig:
+    """The ``CrestConfig`` stored in a checkpoint.
+
+    Raises:
+        CheckpointError: fields this code does not know or invalid values.
+    """
+    d = dict(doc["model_config"])
+    for key in ("connections", "state_mlp"):
+        if key in d:
+            d[key] = tuple(d[key])
+    try:
+        return CrestConfig(**d)
+    except (TypeError, ValueError) as err:
+        raise CheckpointError(f"checkpoint model config does not fit this code: {err}") from err
+
+
+def build_from_checkpoint(
+    doc: dict[str, Any], observation_space: spaces.Dict, action_space: spaces.Discrete
+) -> CrestPolicy:
+    """Rebuild the policy of a checkpoint for the given spaces and load its weights.
+
+    Raises:
+        CheckpointError: the weights do not match the network (shapes or names differ).
+    """
+    policy = build_policy(model_config(doc), observation_space, action_space, doc["variant"])
+    try:
+        policy.load_state_dict(doc["model"])
+    except RuntimeError as err:
+        raise CheckpointError(
+            f"checkpoint weights do not match the {doc['variant']!r} network built from its own "
+            f"config: {str(err).splitlines()[0]}"
+        ) from err
+    return policy

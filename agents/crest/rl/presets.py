@@ -1,0 +1,308 @@
+"""Training presets as frozen dataclasses (``quick``: 2-core CPU, ``paper``: GPUs) and their CLI."""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import dataclasses
+import types
+import typing
+from dataclasses import dataclass, field
+from typing import Any
+
+from agents.crest.model.factory import VARIANTS
+
+#: Small scenes, one per kind except the large living rooms (smallest floor area of each kind's
+#: train scenes): the ``quick`` preset learns on these.
+QUICK_SCENES: tuple[str, ...] = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01")
+
+#: Model overrides of the ``quick`` preset: light CNN, one layer, narrow tokens, one LSTM layer.
+#: About 2 M parameters and ~2 ms per sample forward+backward at 64 px on this CPU, 15x cheaper
+#: than the paper's network.
+QUICK_MODEL: dict[str, Any] = {
+    "target_shortcut": 64,
+    "backbone": "light",
+    "num_layers": 1,
+    "d_model": 64,
+    "nhead": 4,
+    "dim_feedforward": 128,
+    "lstm_hidden": 256,
+    "lstm_layers": 1,
+}
+
+
+def _f(default: Any, help: str) -> Any:
+    """A dataclass field with its help text (the CLI is built from these)."""
+    if isinstance(default, dict | list):
+        return field(default_factory=lambda: type(default)(default), metadata={"help": help})
+    return field(default=default, metadata={"help": help})
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """Everything a training run needs; the defaults are the paper's settings (Sec. 4.1).
+
+    RL is PPO with GAE on a recurrent policy (DD-PPO's recipe, Wijmans et al. 2020) with the
+    paper's reward (-0.001 per step, +5 for a successful DONE), trained in one stage from scratch.
+    """
+
+    variant: str = _f("crest", f"model variant, one of {list(VARIANTS)}")
+    model: dict[str, Any] = field(
+        default_factory=dict,
+        metadata={"help": "CrestConfig overrides (CLI: --model KEY=VALUE, repeatable)"},
+    )
+    scenes: str | tuple[str, ...] = _f("train", "training scenes: a split or comma-separated names")
+    render_size: int = _f(224, "egocentric image side in pixels")
+    max_episode_steps: int | None = _f(
+        None, "step limit per episode (None: 100, 200 in living rooms)"
+    )
+    num_envs: int = _f(8, "env processes per rank (gymnasium AsyncVectorEnv)")
+    vectorization: str = _f("async", "async (one process per env) or sync (in-process, for tests)")
+    rollout_steps: int = _f(128, "steps per env per rollout (PPO horizon T)")
+    total_steps: int | None = _f(None, "stop after this many env steps over all ranks")
+    total_episodes: int | None = _f(2_000_000, "stop after this many episodes over all ranks")
+    time_limit_min: float | None = _f(None, "stop after this many minutes of wall time")
+    lr: float = _f(1e-4, "Adam learning rate (VTNet 1e-4)")
+    lr_decay: bool = _f(
+        False,
+        "decay lr linearly to 0 over the budget: the most used of total_steps, total_episodes "
+        "and time_limit_min (DD-PPO, habitat-lab use_linear_lr_decay)",
+    )
+    adam_eps: float = _f(1e-5, "Adam epsilon")
+    gamma: float = _f(0.99, "discount (VTNet 0.99)")
+    gae_lambda: float = _f(0.95, "GAE lambda (DD-PPO 0.95)")
+    clip: float = _f(0.2, "PPO ratio clip (DD-PPO 0.2)")
+    epochs: int = _f(4, "PPO epochs per rollout (DD-PPO 4)")
+    minibatches: int = _f(2, "minibatches per epoch, split over envs (DD-PPO 2)")
+    value_coef: float = _f(0.5, "value-loss coefficient")
+    entropy_coef: float = _f(0.01, "entropy bonus (VTNet 0.01)")
+    max_grad_norm: float = _f(0.5, "gradient-norm clip (DD-PPO 0.5)")
+    seed: int = _f(0, "seed of torch, numpy and the envs")
+    checkpoint_every: int = _f(50, "write last.pt every this many updates")
+    eval_every: int = _f(100, "val eval (keeps best.pt) every this many updates; 0 = never")
+    eval_episodes: int = _f(40, "fixed val episodes of the periodic eval")
+    eval_max_steps: int | None = _f(None, "step limit of the periodic eval (None: the env's)")
+    record_every: int = _f(200, "record a sampled episode to train.rrd every this many updates")
+    log_every: int = _f(1, "write scalars every this many updates")
+    torch_threads: int | None = _f(None, "torch intra-op threads per rank (None: torch's default)")
+    device: str = _f("auto", "auto (cuda when available), cpu or cuda")
+
+    def __post_init__(self) -> None:
+        """Validate the fields and normalise ``scenes``."""
+        if self.variant not in VARIANTS:
+            raise ValueError(
+                f"unknown variant {self.variant!r}; valid: {list(VARIANTS)} (the random "
+                "baseline needs no training: python -m agents.crest.evaluate --agent random)"
+            )
+        scenes = self.scenes
+        if isinstance(scenes, list | tuple):
+            scenes = tuple(scenes)
+            if not scenes:
+                raise ValueError("scenes must not be empty")
+        elif "," in scenes:
+            scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
+        object.__setattr__(self, "scenes", scenes)
+        object.__setattr__(self, "model", dict(self.model))
+        for name in (
+            "render_size",
+            "num_envs",
+            "rollout_steps",
+            "epochs",
+            "minibatches",
+            "log_every",
+        ):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{name} must be a positive int, got {v!r}")
+        for name in ("checkpoint_every", "eval_every", "eval_episodes", "record_every"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 0:
+                raise ValueError(f"{name} must be an int >= 0, got {v!r}")
+        for name in ("total_steps", "total_episodes", "max_episode_steps", "eval_max_steps"):
+            v = getattr(self, name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+                raise ValueError(f"{name} must be a positive int or None, got {v!r}")
+        if self.num_envs % self.minibatches:
+            raise ValueError(
+                f"num_envs ({self.num_envs}) must be divisible by minibatches "
+                f"({self.minibatches}): "
+                "recurrent PPO splits minibatches over whole env sequences"
+            )
+        if not 0.0 < self.gamma <= 1.0 or not 0.0 <= self.gae_lambda <= 1.0:
+            raise ValueError(
+                "gamma must be in (0, 1] and gae_lambda in [0, 1], "
+                f"got {self.gamma}, {self.gae_lambda}"
+            )
+        if self.lr <= 0 or self.clip <= 0:
+            raise ValueError(f"lr and clip must be positive, got {self.lr}, {self.clip}")
+        if not isinstance(self.lr_decay, bool):
+            raise ValueError(f"lr_decay must be True or False, got {self.lr_decay!r}")
+        budgets = (self.total_steps, self.total_episodes, self.time_limit_min)
+        if self.lr_decay and all(b is None for b in budgets):
+            raise ValueError(
+                "lr_decay decays over the budget; give total_steps, total_episodes or "
+                "time_limit_min"
+            )
+        if self.vectorization not in ("async", "sync"):
+            raise ValueError(f"vectorization must be async or sync, got {self.vectorization!r}")
+        if self.device not in ("auto", "cpu", "cuda"):
+            raise ValueError(f"device must be auto, cpu or cuda, got {self.device!r}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict (lists, not tuples) for JSON and ``torch.load(weights_only=True)``."""
+        d = dataclasses.asdict(self)
+        if isinstance(d["scenes"], tuple):
+            d["scenes"] = list(d["scenes"])
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> TrainConfig:
+        """Inverse of ``to_dict``; unknown keys raise ``ValueError``."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(d) - names)
+        if unknown:
+            raise ValueError(f"unknown TrainConfig field(s) {unknown}; valid: {sorted(names)}")
+        return cls(**d)
+
+
+#: ``paper``: the paper's settings (Sec. 4.1: 80 train scenes, 6 layers, mask 0.1, 2e6 episodes,
+#: 224 px, ResNet18) for GPUs; 8 envs per rank, scale out with torchrun.
+PAPER = TrainConfig()
+
+#: ``quick``: learns something visible in ~20 minutes on 2 CPU cores: 4 small scenes, 64 px,
+#: 50-step episodes, the ground-truth detections and a ~2 M-parameter 1-layer CResT.
+QUICK = TrainConfig(
+    model=QUICK_MODEL,
+    scenes=QUICK_SCENES,
+    render_size=64,
+    max_episode_steps=50,
+    num_envs=8,
+    rollout_steps=64,
+    total_steps=80_000,
+    total_episodes=None,
+    lr=1e-3,
+    lr_decay=True,
+    gamma=0.95,
+    epochs=2,
+    minibatches=4,
+    checkpoint_every=20,
+    eval_every=40,
+    eval_episodes=24,
+    eval_max_steps=50,
+    record_every=100,
+    torch_threads=2,
+    device="cpu",
+)
+
+PRESETS: dict[str, TrainConfig] = {"quick": QUICK, "paper": PAPER}
+
+#: Fields that fix the network or its inputs: a checkpoint cannot be resumed with others.
+STRUCTURAL_FIELDS: tuple[str, ...] = ("variant", "model", "render_size")
+
+
+def _parse_value(text: str) -> Any:
+    """A CLI value: Python literal if it parses (1, 0.5, None, (1, 2)), else the string."""
+    try:
+        return ast.literal_eval(text)
+    except (ValueError, SyntaxError):
+        return text
+
+
+def _converter(tp: Any) -> Any:
+    """argparse ``type=`` for a field annotation (int, float, str, optional ones)."""
+    args = typing.get_args(tp)
+    if typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in args:
+        inner = [a for a in args if a is not type(None)]
+        conv = _converter(inner[0]) if len(inner) == 1 else str
+
+        def optional(text: str) -> Any:
+            return None if text.lower() in ("none", "null") else conv(text)
+
+        return optional
+    if tp is bool:
+
+        def boolean(text: str) -> bool:
+            low = text.lower()
+            if low in ("true", "1", "yes", "on"):
+                return True
+            if low in ("false", "0", "no", "off"):
+                return False
+            raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
+
+        return boolean
+    if tp is int:
+        return lambda text: int(float(text)) if "e" in text.lower() else int(text)
+    if tp is float:
+        return float
+    return str
+
+
+def add_config_arguments(parser: argparse.ArgumentParser) -> None:
+    """One ``--field-name`` option per ``TrainConfig`` field; absent ones keep the preset's."""
+    hints = typing.get_type_hints(TrainConfig)
+    group = parser.add_argument_group("overrides (default: the preset's value)")
+    for f in dataclasses.fields(TrainConfig):
+        flag = "--" + f.name.replace("_", "-")
+        help_text = f.metadata.get("help", "")
+        if f.name == "model":
+            group.add_argument(
+                flag,
+                action="append",
+                metavar="KEY=VALUE",
+                default=argparse.SUPPRESS,
+                help=help_text,
+            )
+            continue
+        group.add_argument(
+            flag,
+            type=_converter(hints[f.name]),
+            default=argparse.SUPPRESS,  # absent != an explicit "none"
+            metavar=f.name.upper(),
+            help=f"{help_text} (paper: {getattr(PAPER, f.name)!r}, "
+            f"quick: {getattr(QUICK, f.name)!r})",
+        )
+
+
+def overrides_from_args(args: argparse.Namespace) -> dict[str, Any]:
+    """The fields given on the command line (``--model`` entries merged into a dict).
+
+    Raises:
+        ValueError: for a ``--model`` entry without ``=``.
+    """
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(TrainConfig):
+        if not hasattr(args, f.name):
+            continue
+        value = getattr(args, f.name)
+        out[f.name] = parse_model_overrides(value) if f.name == "model" else value
+    return out
+
+
+def parse_model_overrides(items: list[str]) -> dict[str, Any]:
+    """``--model KEY=VALUE`` entries as a dict; values are Python literals where they parse.
+
+    Raises:
+        ValueError: for an entry without ``=``.
+    """
+    model: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        if not sep:
+            raise ValueError(f"--model takes KEY=VALUE, got {item!r}")
+        model[key.strip()] = _parse_value(text.strip())
+    return model
+
+
+def resolve(preset: str, overrides: dict[str, Any]) -> TrainConfig:
+    """A preset with CLI overrides applied (``model`` overrides merge into the preset's).
+
+    Raises:
+        ValueError: unknown preset or invalid values.
+    """
+    if preset not in PRESETS:
+        raise ValueError(f"unknown preset {preset!r}; valid: {list(PRESETS)}")
+    base = PRESETS[preset]
+    overrides = dict(overrides)
+    if "model" in overrides:
+        overrides["model"] = {**base.model, **overrides["model"]}
+    return dataclasses.replace(base, **overrides)

@@ -1,0 +1,406 @@
+"""One rank's recurrent-PPO training loop: rollouts, updates, logs, val evals and checkpoints.
+
+One process (rank) runs ``num_envs`` env processes, collects a rollout of ``rollout_steps`` with
+the current policy, and runs PPO epochs on it; under ``torchrun`` the ranks average gradients
+every minibatch (DD-PPO). Rank 0 writes checkpoints, logs, the periodic val eval (which keeps
+``best.pt``) and ``train.rrd``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import random
+import signal
+import sys
+import time
+from collections import deque
+from pathlib import Path
+from typing import Any, NamedTuple
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from agents.crest.agent import CrestAgent
+from agents.crest.evaluate import episode_list
+from agents.crest.model.factory import config_dict, make_policy
+from agents.crest.model.recurrent import RecurrentState
+from agents.crest.rl import checkpoint as ckpt
+from agents.crest.rl.distributed import DistInfo, select_device
+from agents.crest.rl.envs import OBSERVATIONS, make_eval_env, make_vec_env
+from agents.crest.rl.logs import TrainLogs
+from agents.crest.rl.ppo import PPOSettings, RolloutStorage, update
+from agents.crest.rl.presets import TrainConfig
+from mjnav.catalog import resolve_scenes
+from mjnav.episodes import run_episodes
+from mjnav.metrics import summarize
+
+
+class Carry(NamedTuple):
+    """What one rollout hands the next, per env.
+
+    Attributes:
+        obs: The current observations (a vector env's batch).
+        state: The policy's recurrent state before ``obs``.
+        starts: [B] bool, ``obs`` is the first of an episode.
+        prev_action: [B] the action taken before ``obs`` (ignored where ``starts``).
+    """
+
+    obs: dict[str, np.ndarray]
+    state: RecurrentState
+    starts: Tensor
+    prev_action: Tensor
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+class Trainer:
+    """One rank's training loop (build with a resolved config; ``run()`` returns the exit code)."""
+
+    def __init__(
+        self, cfg: TrainConfig, out: Path, doc: dict[str, Any] | None, *, quiet: bool = False
+    ) -> None:
+        self.cfg, self.out, self.quiet = cfg, out, quiet
+        self.d = DistInfo()
+        self.device = select_device(cfg.device, self.d)
+        self.d.init(self.device)
+        self.is_main = self.d.rank == 0
+        if cfg.torch_threads:
+            torch.set_num_threads(cfg.torch_threads)
+        self.scene_names = resolve_scenes(cfg.scenes)
+        rank_seed = cfg.seed + 1000 * self.d.rank
+        torch.manual_seed(rank_seed)
+        random.seed(rank_seed)
+        self.np_rng = np.random.default_rng(rank_seed)
+
+        self.envs = make_vec_env(cfg, self.scene_names)
+        try:
+            self.policy = make_policy(
+                cfg.variant,
+                self.envs.single_observation_space,
+                self.envs.single_action_space,
+                **cfg.model,
+            ).to(self.device)
+            self.optimizer = torch.optim.Adam(self.policy.parameters(), lr=cfg.lr, eps=cfg.adam_eps)
+            self.step = self.update_idx = self.episodes = 0
+            self.best_val: dict[str, float] = {"success": -1.0, "spl": -1.0}
+            self.elapsed0 = 0.0
+            if doc is not None:
+                self._restore(doc)
+        except BaseException:
+            self.envs.close()
+            raise
+        knobs = dataclasses.fields(PPOSettings)
+        self.ppo = PPOSettings(**{f.name: getattr(cfg, f.name) for f in knobs})
+        shapes = {
+            k: (
+                tuple(s.shape),
+                torch.uint8 if k == "rgb" else torch.int64 if k == "target" else torch.float32,
+            )
+            for k, s in self.envs.single_observation_space.spaces.items()
+        }
+        self.storage = RolloutStorage(shapes, cfg.rollout_steps, cfg.num_envs, self.device)
+        self.window: deque[tuple[float, float, float]] = deque(maxlen=100)
+        self.notes: list[str] = []
+        self._eval_env = None
+        self._val_episodes = None
+
+    # ------------------------------------------------------------------ checkpoints
+    def _restore(self, doc: dict[str, Any]) -> None:
+        try:
+            self.policy.load_state_dict(doc["model"])
+            self.optimizer.load_state_dict(doc["optimizer"])
+        except (RuntimeError, ValueError, KeyError) as err:
+            raise ckpt.CheckpointError(
+                f"checkpoint does not match the {self.cfg.variant!r} network: "
+                f"{str(err).splitlines()[0]}"
+            ) from err
+        self.step, self.update_idx, self.episodes = (
+            int(doc["step"]),
+            int(doc["update"]),
+            int(doc["episodes"]),
+        )
+        self.best_val = dict(doc.get("best_val", self.best_val))
+        self.elapsed0 = float(doc.get("elapsed_s", 0.0))
+        if self.is_main and "rng" in doc:
+            ckpt.set_rng_state(doc["rng"], self.np_rng)
+        else:  # other ranks: fresh streams, distinct per resume point
+            torch.manual_seed(self.cfg.seed + 1000 * self.d.rank + 7919 * self.update_idx)
+
+    def payload(self, elapsed: float) -> dict[str, Any]:
+        """Everything ``--resume`` needs: config, weights, optimiser, counters and RNG states."""
+        model_cfg = {
+            k: list(v) if isinstance(v, tuple) else v
+            for k, v in config_dict(self.policy.config).items()
+        }
+        return {
+            "variant": self.cfg.variant,
+            "model_config": model_cfg,
+            "train_config": self.cfg.to_dict(),
+            "env": {
+                "render_size": self.cfg.render_size,
+                "observations": list(OBSERVATIONS),
+                "scenes": list(self.scene_names),
+                "max_episode_steps": self.cfg.max_episode_steps,
+            },
+            "model": self.policy.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "step": self.step,
+            "update": self.update_idx,
+            "episodes": self.episodes,
+            "best_val": dict(self.best_val),
+            "elapsed_s": elapsed,
+            "world_size": self.d.world,
+            "rng": ckpt.rng_state(self.np_rng),
+        }
+
+    def save(self, name: str, elapsed: float) -> Path:
+        return ckpt.save(self.out / name, self.payload(elapsed))
+
+    # ------------------------------------------------------------------ periodic eval / record
+    def _eval_env_get(self) -> Any:
+        if self._eval_env is None:
+            self._eval_env = make_eval_env(
+                OBSERVATIONS, self.cfg.render_size, self.cfg.eval_max_steps
+            )
+        return self._eval_env
+
+    def validate(self) -> dict[str, float]:
+        """Greedy SR/SPL/DTS on the first ``eval_episodes`` of the val list (spread over kinds)."""
+        if self._val_episodes is None:
+            self._val_episodes = episode_list("val", self.cfg.eval_episodes)
+        agent = CrestAgent(self.policy, image_size=(self.cfg.render_size,) * 2)
+        rng_state = torch.get_rng_state()
+        records = run_episodes(self._eval_env_get(), agent, self._val_episodes)
+        torch.set_rng_state(rng_state)  # eval draws nothing, but keep the stream exact anyway
+        return summarize(records)
+
+    def record(self, logs: TrainLogs) -> None:
+        """Record one sampled greedy episode to ``train.rrd`` (a training scene, in turn)."""
+        if logs.rr is None:
+            return
+        agent = CrestAgent(self.policy, image_size=(self.cfg.render_size,) * 2)
+        env = self._eval_env_get()
+        scene = self.scene_names[self.update_idx % len(self.scene_names)]
+        logs.rr.record_episode(
+            env, agent, step=self.step, seed=self.update_idx, options={"scene": scene}
+        )
+
+    # ------------------------------------------------------------------ the loop
+    def progress(self, minutes: float) -> float:
+        """Fraction of the budget used: the largest of steps, episodes and minutes (0 to 1)."""
+        cfg = self.cfg
+        used = [0.0]
+        if cfg.total_steps is not None:
+            used.append(self.step / cfg.total_steps)
+        if cfg.total_episodes is not None:
+            used.append(self.episodes / cfg.total_episodes)
+        if cfg.time_limit_min is not None:
+            used.append(minutes / cfg.time_limit_min)
+        return min(1.0, max(used))
+
+    def _set_lr(self, minutes: float) -> float:
+        """The learning rate of the coming update (``lr_decay``: linear in ``progress``)."""
+        cfg = self.cfg
+        if cfg.lr_decay and cfg.time_limit_min is not None:
+            # Ranks' clocks differ; every rank must take the same Adam step.
+            minutes = float(self.d.sum([minutes])[0]) / self.d.world
+        lr = cfg.lr * (1.0 - self.progress(minutes)) if cfg.lr_decay else cfg.lr
+        for group in self.optimizer.param_groups:
+            group["lr"] = lr
+        return lr
+
+    def _done(self, t_start: float) -> bool:
+        stop = self.progress((time.perf_counter() - t_start) / 60.0) >= 1.0
+        # Every rank must stop at the same update (their clocks differ).
+        return bool(self.d.sum([float(stop)])[0] > 0)
+
+    def collect(
+        self, carry: Carry, ep: dict[str, np.ndarray]
+    ) -> tuple[Carry, list[tuple[float, float, float]]]:
+        """One rollout of ``rollout_steps`` (policy in eval mode: no mask, no dropout).
+
+        Returns:
+            The carry for the next rollout and (success, return, length) of each episode that
+            ended in it.
+        """
+        policy, st = self.policy, self.storage
+        policy.eval()
+        obs, state, starts, prev_action = carry
+        st.state0 = state.detach()
+        finished: list[tuple[float, float, float]] = []
+        with torch.no_grad():
+            for t in range(self.cfg.rollout_steps):
+                res = policy.act(obs, state, starts, prev_action=prev_action)
+                actions = res.action.cpu().numpy()
+                next_obs, reward, term, trunc, infos = self.envs.step(actions)
+                done = np.logical_or(term, trunc)
+                st.insert(
+                    t,
+                    obs,
+                    starts,
+                    res.action,
+                    res.log_prob,
+                    res.value,
+                    torch.as_tensor(reward, dtype=torch.float32, device=self.device),
+                    torch.as_tensor(done, device=self.device),
+                    prev_action,
+                )
+                ep["ret"] += reward
+                ep["len"] += 1
+                for i in np.flatnonzero(done):
+                    # Same-step autoreset: the ended episode's info is under "final_info".
+                    success = float(infos["final_info"]["success"][i])
+                    finished.append((success, float(ep["ret"][i]), float(ep["len"][i])))
+                    ep["ret"][i] = 0.0
+                    ep["len"][i] = 0
+                obs, state, prev_action = next_obs, res.state, res.action
+                starts = torch.as_tensor(done, device=self.device)
+            last_value = policy.act(obs, state, starts, prev_action=prev_action).value
+        st.compute_gae(last_value, self.cfg.gamma, self.cfg.gae_lambda)
+        return Carry(obs, state, starts, prev_action), finished
+
+    def run(self) -> int:
+        """Train until the budget is used (or Ctrl-C / SIGTERM); returns the exit status."""
+        cfg, out = self.cfg, self.out
+        logs = None
+        if self.is_main:
+            out.mkdir(parents=True, exist_ok=True)
+            (out / "config.json").write_text(json.dumps(cfg.to_dict(), indent=2) + "\n")
+            logs = TrainLogs(out, cfg, self.update_idx, self.notes)
+            for note in self.notes:
+                print(f"note: {note}", file=sys.stderr)
+        bar = None
+        if self.is_main and not self.quiet:
+            from tqdm import tqdm
+
+            bar = tqdm(
+                total=cfg.total_steps,
+                initial=self.step,
+                unit="step",
+                file=sys.stderr,
+                dynamic_ncols=True,
+                mininterval=1.0 if sys.stderr.isatty() else 30.0,
+                desc=f"{cfg.variant}",
+            )
+        old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        t_start = time.perf_counter()
+        status = 0
+        N, world = cfg.num_envs, self.d.world
+        base_seed = cfg.seed * 100_003 + 7919 * self.update_idx + N * self.d.rank
+        try:
+            obs, _ = self.envs.reset(seed=[base_seed + i for i in range(N)])
+            carry = Carry(
+                obs,
+                self.policy.initial_state(N),
+                torch.ones(N, dtype=torch.bool, device=self.device),
+                torch.zeros(N, dtype=torch.long, device=self.device),
+            )
+            ep = {"ret": np.zeros(N), "len": np.zeros(N, dtype=np.int64)}
+            while not self._done(t_start):
+                t0 = time.perf_counter()
+                carry, finished = self.collect(carry, ep)
+                lr = self._set_lr((time.perf_counter() - t_start) / 60.0)
+                stats = update(self.policy, self.optimizer, self.storage, self.ppo)
+                self.window.extend(finished)
+                self.update_idx += 1
+                self.step += cfg.rollout_steps * N * world
+                sums = self.d.sum(
+                    [
+                        float(len(finished)),
+                        *(sum(w[k] for w in self.window) for k in range(3)),
+                        float(len(self.window)),
+                    ]
+                )
+                self.episodes += int(sums[0])
+                n_win = max(sums[4], 1.0)
+                row: dict[str, Any] = {
+                    "step": self.step,
+                    "update": self.update_idx,
+                    "episodes": self.episodes,
+                    "time_s": round(self.elapsed0 + time.perf_counter() - t_start, 1),
+                    "steps_per_s": round(
+                        cfg.rollout_steps * N * world / (time.perf_counter() - t0), 1
+                    ),
+                    "success": sums[1] / n_win if sums[4] else None,
+                    "reward": sums[2] / n_win if sums[4] else None,
+                    "episode_length": sums[3] / n_win if sums[4] else None,
+                    **stats,
+                    "lr": lr,
+                }
+                if not all(math.isfinite(v) for v in stats.values()):
+                    raise FloatingPointError(
+                        f"non-finite PPO losses at update {self.update_idx}: {stats}"
+                    )
+                if self.is_main:
+                    assert logs is not None
+                    elapsed = self.elapsed0 + time.perf_counter() - t_start
+                    if cfg.eval_every and self.update_idx % cfg.eval_every == 0:
+                        row.update(self._validate_and_keep_best(elapsed))
+                    if self.update_idx % cfg.log_every == 0 or "val_success" in row:
+                        logs.scalars(row)
+                    if cfg.checkpoint_every and self.update_idx % cfg.checkpoint_every == 0:
+                        self.save("last.pt", elapsed)
+                    if cfg.record_every and self.update_idx % cfg.record_every == 0:
+                        self.record(logs)
+                    if bar is not None:
+                        bar.update(cfg.rollout_steps * N * world)
+                        bar.set_postfix(
+                            sps=row["steps_per_s"],
+                            R=f"{row['reward']:.2f}" if row["reward"] is not None else "-",
+                            SR=f"{row['success']:.2f}" if row["success"] is not None else "-",
+                            ep=self.episodes,
+                            refresh=False,
+                        )
+            if self.is_main:
+                elapsed = self.elapsed0 + time.perf_counter() - t_start
+                if cfg.eval_every and self.update_idx % cfg.eval_every != 0:
+                    assert logs is not None
+                    logs.scalars(
+                        {
+                            "step": self.step,
+                            "update": self.update_idx,
+                            **self._validate_and_keep_best(elapsed),
+                        }
+                    )
+                self.save("last.pt", elapsed)
+                if logs is not None and cfg.record_every:
+                    self.record(logs)
+        except KeyboardInterrupt:
+            status = 130
+            if self.is_main:
+                path = self.save("last.pt", self.elapsed0 + time.perf_counter() - t_start)
+                print(
+                    f"\ninterrupted at step {self.step}: saved {path} (continue with --resume)",
+                    file=sys.stderr,
+                )
+        finally:
+            signal.signal(signal.SIGTERM, old_term)
+            closers = [self.envs.close, self.d.close]
+            closers += [bar.close] if bar is not None else []
+            closers += [logs.close] if logs is not None else []
+            closers += [self._eval_env.close] if self._eval_env is not None else []
+            for close in closers:  # one failing close (e.g. a full disk) must not skip the rest
+                try:
+                    close()
+                except Exception as err:
+                    print(f"warning: {close.__qualname__} failed: {err}", file=sys.stderr)
+        if self.is_main and status == 0:
+            print(
+                f"done: {self.step} steps, {self.episodes} episodes, "
+                f"best val SR {self.best_val['success']:.3f} -> {out}",
+                file=sys.stderr,
+            )
+        return status
+
+    def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
+        s = self.validate()
+        better = (s["success"], s["spl"]) > (self.best_val["success"], self.best_val["spl"])
+        if better:
+            self.best_val = {"success": float(s["success"]), "spl": float(s["spl"])}
+            self.save("best.pt", elapsed)
+        return {"val_success": s["success"], "val_spl": s["spl"], "val_dts": s["dts"]}

@@ -1,0 +1,83 @@
+"""``mjnav bench``: env speed against raw MuJoCo rendering, its cache, vector envs and Miniworld.
+
+``spec`` holds what is measured and the targets, ``probes`` the timed env passes, the raw renderer
+and the step profile, ``workers`` the measurements (each group in a fresh process, started as
+``python -m mjnav.commands.bench --worker NAME``) and ``report`` the run, its ratios and its table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from mjnav.commands.bench.report import format_table, run_bench
+from mjnav.commands.bench.spec import TARGETS, BenchSpec, action_sequence
+from mjnav.commands.bench.workers import WORKERS
+
+__all__ = [
+    "TARGETS",
+    "BenchSpec",
+    "action_sequence",
+    "build_parser",
+    "format_table",
+    "main",
+    "run_bench",
+]
+
+
+def build_parser(prog: str = "mjnav bench") -> argparse.ArgumentParser:
+    """The ``mjnav bench`` command line (fields of ``BenchSpec``)."""
+    d = BenchSpec()
+    ap = argparse.ArgumentParser(
+        prog=prog,
+        description="Measure env steps/s against raw MuJoCo rendering, the observation cache, "
+        "vector envs and Miniworld, on this machine, in one run.",
+    )
+    ap.add_argument("--size", type=int, default=d.size, help="image side in pixels")
+    ap.add_argument("--steps", type=int, default=d.steps, help="steps per measurement and repeat")
+    ap.add_argument("--repeats", type=int, default=d.repeats, help="repeats (figures are medians)")
+    ap.add_argument("--scene", default=d.scene, help="mjnav scene to measure")
+    ap.add_argument("--seed", type=int, default=d.seed, help="seed of the action sequence")
+    ap.add_argument("--json", metavar="OUT", help="also write the report as JSON to OUT")
+    ap.add_argument("--no-miniworld", action="store_true", help="skip the Miniworld peer")
+    ap.add_argument("--no-profile", action="store_true", help="skip the step profile")
+    ap.add_argument("--worker", choices=sorted(WORKERS), help=argparse.SUPPRESS)
+    ap.add_argument("--spec", help=argparse.SUPPRESS)
+    ap.add_argument("--worker-out", help=argparse.SUPPRESS)
+    return ap
+
+
+def main(argv: list[str] | None = None, prog: str = "mjnav bench") -> int:
+    """Entry point of ``mjnav bench``: print the table, optionally write the JSON report."""
+    args = build_parser(prog).parse_args(argv)
+    if args.worker:
+        spec = BenchSpec(**json.loads(Path(args.spec).read_text()))
+        result = WORKERS[args.worker](spec)
+        Path(args.worker_out).write_text(json.dumps(result))
+        return 0
+    try:
+        spec = BenchSpec(
+            size=args.size,
+            steps=args.steps,
+            repeats=args.repeats,
+            scene=args.scene,
+            seed=args.seed,
+            miniworld=not args.no_miniworld,
+            profile=not args.no_profile,
+        )
+        from mjnav.catalog import resolve_scenes
+
+        resolve_scenes(spec.scene)
+    except ValueError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    report = run_bench(spec, log=lambda msg: print(msg, file=sys.stderr, flush=True))
+    report["command"] = " ".join(["mjnav", "bench", *(sys.argv[1:] if argv is None else argv)])
+    print(format_table(report))
+    if args.json:
+        out = Path(args.json)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text(json.dumps(report, indent=2) + "\n")
+    return 0

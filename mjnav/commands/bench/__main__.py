@@ -1,0 +1,5 @@
+"""``python -m mjnav.commands.bench``: what each worker process runs (and ``mjnav bench``)."""
+
+from mjnav.commands.bench import main
+
+raise SystemExit(main())

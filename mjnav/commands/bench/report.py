@@ -1,0 +1,231 @@
+"""The report of ``mjnav bench``: run the workers, derive the ratios, check the targets, print."""
+
+from __future__ import annotations
+
+import importlib.util
+import os
+import platform
+import resource
+import subprocess
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from mjnav.commands.bench.spec import MINIWORLD_ENVS, TARGETS, BenchSpec, ratio
+from mjnav.commands.bench.workers import run_worker
+
+
+class _LoadMeter:
+    """Busy CPU cores (from /proc/stat) and this process tree's own CPU time over a phase."""
+
+    def __init__(self) -> None:
+        self._t0 = time.perf_counter()
+        self._busy0 = self._busy_seconds()
+        self._own0 = self._own_seconds()
+
+    @staticmethod
+    def _busy_seconds() -> float | None:
+        try:
+            fields = Path("/proc/stat").read_text().splitlines()[0].split()[1:]
+        except OSError:
+            return None
+        ticks = [int(v) for v in fields[:8]]
+        idle = ticks[3] + ticks[4]  # idle + iowait
+        return (sum(ticks) - idle) / os.sysconf("SC_CLK_TCK")
+
+    @staticmethod
+    def _own_seconds() -> float:
+        me = resource.getrusage(resource.RUSAGE_SELF)
+        kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+        return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+    def result(self, extra_cpu_s: float = 0.0) -> dict[str, float | None]:
+        """Averages over the phase, in cores; `extra_cpu_s` is CPU of ours not in our rusage."""
+        wall = time.perf_counter() - self._t0
+        own = (self._own_seconds() - self._own0 + extra_cpu_s) / wall
+        busy1 = self._busy_seconds()
+        busy = None if busy1 is None or self._busy0 is None else (busy1 - self._busy0) / wall
+        return {
+            "wall_s": round(wall, 2),
+            "busy_cores": None if busy is None else round(busy, 2),
+            "bench_cores": round(own, 2),
+            "other_cores": None if busy is None else round(max(busy - own, 0.0), 2),
+        }
+
+
+def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run every measurement (each group in its own process) and return the JSON report."""
+    import mujoco
+
+    import mjnav
+
+    timeout = 300 + 0.5 * spec.steps * spec.repeats
+    report: dict[str, Any] = {
+        **asdict(spec),
+        "cpu_count": os.cpu_count(),
+        "load_avg_start": [round(x, 2) for x in os.getloadavg()],
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(),
+        "python": platform.python_version(),
+        "versions": {"mjnav": mjnav.__version__, "mujoco": mujoco.__version__},
+        "phases": {},
+        "samples": {},
+    }
+    groups = ["main", "vec", "rss"]
+    mw_installed = importlib.util.find_spec("miniworld") is not None
+    if spec.miniworld and mw_installed:
+        groups.append("miniworld")
+    for name in groups:
+        log(f"  measuring: {name} ...")
+        meter = _LoadMeter()
+        try:
+            part = run_worker(name, spec, timeout)
+        except (RuntimeError, subprocess.TimeoutExpired) as err:
+            if name != "miniworld":
+                raise
+            part = {"miniworld_error": str(err)[-1000:]}
+        report["phases"][name] = meter.result(extra_cpu_s=part.pop("worker_cpu_s", 0.0))
+        samples = part.pop("samples", {})
+        report["samples"].update({k: [round(x, 2) for x in v] for k, v in samples.items()})
+        report.update(part)
+    for key in MINIWORLD_ENVS:
+        report.setdefault(key, None)
+    if not mw_installed:
+        report["miniworld_error"] = "not installed (pip install 'mjnav[bench]')"
+    elif not spec.miniworld:
+        report["miniworld_error"] = "skipped (--no-miniworld)"
+    report["load_avg_end"] = [round(x, 2) for x in os.getloadavg()]
+    env_sps = report["env_rgb_sps"]
+    report["env_over_raw"] = ratio(env_sps, report["raw_fps"])
+    report["step_time_over_raw"] = ratio(report["raw_fps"], env_sps)
+    report["detections_over_rgb"] = ratio(report["env_detections_sps"], env_sps)
+    report["vec2_over_env"] = ratio(report["vec2_sps"], env_sps)
+    report["vec2_over_vec1"] = ratio(report["vec2_sps"], report["vec1_sps"])
+    report["env_over_miniworld_oneroom"] = ratio(env_sps, report["miniworld_oneroom_sps"])
+    report["env_over_miniworld_maze"] = ratio(env_sps, report["miniworld_maze_sps"])
+    # What the CPU left free allows a vector env, ignoring its IPC: one env keeps `busy` cores
+    # busy (llvmpipe threads included); n workers cannot use more than the free cores.
+    cpu_ms, vec_phase = report.get("env_rgb_cpu_ms"), report["phases"].get("vec", {})
+    if cpu_ms and env_sps and vec_phase.get("other_cores") is not None:
+        busy = cpu_ms * env_sps / 1e3
+        free = max((report["cpu_count"] or 1) - vec_phase["other_cores"], 0.0)
+        report["env_rgb_cores_busy"] = busy
+        report["free_cores_during_vec"] = free
+        report["vec2_ceiling_over_env"] = min(2 * busy, free) / busy
+    report["targets"] = {}
+    for key, what, op, threshold in TARGETS:
+        value = report.get(key)
+        met = None
+        if value is not None:
+            met = {">=": value >= threshold, "<=": value <= threshold, "<": value < threshold}[op]
+        report["targets"][key] = {"what": what, "value": value, "target": f"{op} {threshold:g}"}
+        report["targets"][key]["met"] = met
+    return report
+
+
+def _fmt(value: float | None, digits: int = 1) -> str:
+    return "-" if value is None else f"{value:,.{digits}f}"
+
+
+def format_table(report: dict[str, Any]) -> str:
+    """The report as a plain-text table (what ``mjnav bench`` prints)."""
+    env = report["env_rgb_sps"]
+    t = report["targets"]
+
+    def mark(key: str) -> str:
+        met = t[key]["met"]
+        return "" if met is None else ("ok" if met else "MISS")
+
+    def row(name: str, sps: float | None, ratio: str = "", target: str = "", flag: str = ""):
+        ms = None if not sps else 1e3 / sps
+        return f"{name:<34} {_fmt(sps):>10} {_fmt(ms, 3):>9}  {ratio:<22} {target:<14} {flag}"
+
+    def x(a: float | None, what: str) -> str:
+        return "" if a is None else f"{a:.2f} x {what}"
+
+    phases = report["phases"]
+    other = [p["other_cores"] for p in phases.values() if p.get("other_cores") is not None]
+    lines = [
+        f"mjnav bench: {report['scene']}, {report['size']}x{report['size']}, "
+        f"{report['steps']} steps x {report['repeats']} repeats (median), "
+        f"{report['cpu_count']} CPUs, GL: {report.get('gl_renderer') or '?'}",
+        f"load average {report['load_avg_start']} -> {report['load_avg_end']}; other processes "
+        f"busy on {_fmt(min(other), 2) if other else '?'}-{_fmt(max(other), 2) if other else '?'}"
+        " cores while measuring",
+        "",
+        f"{'measurement':<34} {'per s':>10} {'ms':>9}  {'ratio':<22} {'target':<14}",
+        row("raw mujoco.Renderer, rgb", report["raw_fps"]),
+        row("raw mujoco.Renderer, segmentation", report["raw_seg_fps"]),
+        row(
+            "env rgb",
+            env,
+            x(report["step_time_over_raw"], "raw time"),
+            "<= 1.25 x raw",
+            mark("step_time_over_raw"),
+        ),
+        row(
+            "env rgb + detections",
+            report["env_detections_sps"],
+            x(report["detections_over_rgb"], "rgb"),
+        ),
+        row(
+            "env rgb, obs cache warm (hits)",
+            report["cached_sps"],
+            "",
+            ">= 10,000/s",
+            mark("cached_sps"),
+        ),
+        row("env rgb, obs cache first pass", report["cached_cold_sps"]),
+        row(
+            "make_vec async x2 (total)",
+            report["vec2_sps"],
+            x(report["vec2_over_env"], "env"),
+            ">= 1.7 x env",
+            mark("vec2_over_env"),
+        ),
+        row("make_vec async x1", report["vec1_sps"], x(ratio(report["vec1_sps"], env), "env")),
+        row(
+            "  (x2 ceiling from free CPU)",
+            None,
+            x(report.get("vec2_ceiling_over_env"), "env"),
+            f"{_fmt(report.get('free_cores_during_vec'), 2)} cores free",
+        ),
+        row(
+            "Miniworld OneRoom",
+            report["miniworld_oneroom_sps"],
+            x(report["env_over_miniworld_oneroom"], "(env/mw)"),
+            ">= 1.0 env/mw",
+            mark("env_over_miniworld_oneroom"),
+        ),
+        row(
+            "Miniworld Maze",
+            report["miniworld_maze_sps"],
+            x(report["env_over_miniworld_maze"], "(env/mw)"),
+            ">= 1.5 env/mw",
+            mark("env_over_miniworld_maze"),
+        ),
+        "",
+        f"env rgb step: {_fmt(report.get('env_rgb_cpu_ms'), 3)} ms of CPU (all threads) per "
+        f"step, i.e. {_fmt(report.get('env_rgb_cores_busy'), 2)} cores busy while stepping",
+        f"peak RSS per env: {_fmt(report['rss_mb'])} MB (imports alone "
+        f"{_fmt(report['rss_import_mb'])} MB, env {_fmt(report['rss_env_mb'])} MB)   "
+        f"target < 400 MB  {mark('rss_mb')}",
+        f"reset: first {_fmt(report['first_reset_ms'])} ms (scene compile + GL), then median "
+        f"{_fmt(report['reset_ms'])} ms (max {_fmt(report['reset_max_ms'])}); with "
+        f"compute_optimal_length median {_fmt(report['reset_optimal_ms'])} ms "
+        f"(max {_fmt(report['reset_optimal_max_ms'])})",
+    ]
+    prof = report.get("profile")
+    if prof:
+        names = list(prof)
+        lines += [
+            "",
+            f"profile of the env step (cProfile, {prof[names[0]]['steps']} steps; its overhead "
+            "inflates the Python parts), ms per step:",
+            f"  {'part':<66}" + "".join(f"{n:>12}" for n in names),
+        ]
+        for i, r in enumerate(prof[names[0]]["rows"]):
+            cells = "".join(f"{prof[n]['rows'][i]['ms_per_step']:>12.3f}" for n in names)
+            lines.append(f"  {r['part']:<66}{cells}")
+    return "\n".join(lines)

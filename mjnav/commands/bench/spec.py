@@ -1,0 +1,74 @@
+"""What ``mjnav bench`` measures: the spec shared by the parent and its workers, and the targets."""
+
+from __future__ import annotations
+
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Every env measurement replays seeded actions drawn uniformly from the five that do not end the
+#: episode (MOVE_AHEAD, ROTATE_LEFT/RIGHT, LOOK_UP/DOWN), so episodes run to their step limit.
+N_ACTIONS = 5
+#: Times the cached env replays the action sequence after its first (cold) pass.
+CACHE_WARM_PASSES = 10
+#: Untimed warm-up steps before each group of measurements, from a start no timed repeat uses.
+WARMUP_STEPS, WARMUP_SEED_OFFSET = 30, 10_000
+#: Miniworld peers: JSON key -> Gymnasium id.
+MINIWORLD_ENVS = {
+    "miniworld_oneroom_sps": "MiniWorld-OneRoom-v0",
+    "miniworld_maze_sps": "MiniWorld-Maze-v0",
+}
+#: The targets of issue 7: (key, description, comparison, threshold).
+TARGETS: tuple[tuple[str, str, str, float], ...] = (
+    ("env_over_miniworld_oneroom", "env rgb / Miniworld-OneRoom steps/s", ">=", 1.0),
+    ("env_over_miniworld_maze", "env rgb / Miniworld-Maze steps/s", ">=", 1.5),
+    ("step_time_over_raw", "env rgb step time / raw render time", "<=", 1.25),
+    ("vec2_over_env", "vector env x2 / one env steps/s", ">=", 1.7),
+    ("cached_sps", "cached steps/s", ">=", 10_000.0),
+    ("rss_mb", "peak RSS per env (MB)", "<", 400.0),
+)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BenchSpec:
+    """What to measure; one spec is shared by the parent and all its worker processes."""
+
+    size: int = 224
+    """Side of the square image, for mjnav and Miniworld alike."""
+    steps: int = 300
+    """Steps per measurement and repeat."""
+    repeats: int = 5
+    """Repeats per measurement; every figure is the median over them."""
+    scene: str = "kitchen_01"
+    """The mjnav scene to measure."""
+    seed: int = 0
+    """Seed of the action sequence; repeat r resets with ``seed + r``."""
+    miniworld: bool = True
+    """Measure Miniworld when it is installed."""
+    profile: bool = True
+    """Profile the env step (cProfile) and report the breakdown."""
+
+    def __post_init__(self) -> None:
+        if self.size < 16 or self.steps < 1 or self.repeats < 1:
+            raise ValueError(
+                f"need size >= 16, steps >= 1 and repeats >= 1, got size={self.size}, "
+                f"steps={self.steps}, repeats={self.repeats}"
+            )
+
+
+def action_sequence(steps: int, seed: int, n_actions: int = N_ACTIONS) -> list[int]:
+    """The fixed, seeded action sequence replayed by every measurement."""
+    rng = np.random.default_rng(seed)
+    return [int(a) for a in rng.integers(0, n_actions, steps)]
+
+
+def median(values: Sequence[float]) -> float | None:
+    """The median of `values`, None when there are none."""
+    return float(statistics.median(values)) if values else None
+
+
+def ratio(a: float | None, b: float | None) -> float | None:
+    """``a / b``, None when either is missing or `b` is zero."""
+    return a / b if a is not None and b else None

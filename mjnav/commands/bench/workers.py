@@ -1,0 +1,321 @@
+"""The measurements of ``mjnav bench``, each group run in a fresh process of its own."""
+
+from __future__ import annotations
+
+import json
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mjnav import ENV_ID
+from mjnav.commands.bench.probes import (
+    RawRenderer,
+    count_hits,
+    env_kwargs,
+    profile_env,
+    run_env,
+)
+from mjnav.commands.bench.spec import (
+    CACHE_WARM_PASSES,
+    MINIWORLD_ENVS,
+    WARMUP_SEED_OFFSET,
+    WARMUP_STEPS,
+    BenchSpec,
+    action_sequence,
+    median,
+)
+
+
+def _worker_main(spec: BenchSpec) -> dict[str, Any]:
+    """Raw renderer, env rgb, env rgb+detections and the cached env, repeats interleaved."""
+    import gymnasium as gym
+    import mujoco
+
+    from mjnav.rules import Pose
+    from mjnav.scenes import EGO_CAMERA
+
+    actions = action_sequence(spec.steps, spec.seed)
+    rgb, dets = ("rgb", "target"), ("rgb", "target", "detections")
+    cache_size = max(10_000, 4 * spec.steps)
+    envs = {
+        "rgb": gym.make(ENV_ID, **env_kwargs(spec, rgb)),
+        "detections": gym.make(ENV_ID, **env_kwargs(spec, dets)),
+        "cached": gym.make(ENV_ID, **env_kwargs(spec, rgb, cache=cache_size)),
+    }
+    for env in envs.values():  # compiles the scene and makes the GL context: not timed
+        env.reset(seed=spec.seed + WARMUP_SEED_OFFSET)
+    sim = envs["rgb"].unwrapped.world.sim
+    ego = mujoco.mj_name2id(sim.model, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
+    raw = RawRenderer(sim.model, ego, spec.size)
+    samples: dict[str, list[float]] = {
+        k: []
+        for k in (
+            "raw_fps",
+            "raw_seg_fps",
+            "env_rgb_sps",
+            "env_rgb_cpu_ms",
+            "env_detections_sps",
+            "cached_cold_sps",
+            "cached_sps",
+        )
+    }
+    # The cache's contents are simulated alongside (an LRU this large never evicts); the
+    # warm-up below starts from the pose the reset above put in the cache.
+    seen: set = set()
+    # Warm-up (untimed, from another start): first frames of each GL context, lazy imports.
+    warmup = actions[:WARMUP_STEPS]
+    for name, env in envs.items():
+        run = run_env(env, warmup, spec.seed + WARMUP_SEED_OFFSET)
+        if name == "rgb":
+            raw.fps(run.poses)
+            raw.fps(run.poses, segmentation=True)
+        elif name == "cached":
+            count_hits(run.visits, seen)
+    cache_passes: list[dict[str, Any]] = []
+    raw_matches_env = None
+    for r in range(spec.repeats):
+        seed = spec.seed + r
+        run = run_env(envs["rgb"], actions, seed, cpu=True)
+        samples["env_rgb_sps"].append(len(actions) / run.seconds)
+        samples["env_rgb_cpu_ms"].append(1e3 * run.cpu_seconds / len(actions))
+        samples["raw_fps"].append(raw.fps(run.poses))
+        samples["raw_seg_fps"].append(raw.fps(run.poses, segmentation=True))
+        if raw_matches_env is None:  # same scene, same pose: the very same pixels?
+            sim.set_pose(Pose(*run.poses[-1]))
+            raw_matches_env = bool(np.array_equal(sim.render()["rgb"], raw.render(run.poses[-1])))
+        run = run_env(envs["detections"], actions, seed)
+        samples["env_detections_sps"].append(len(actions) / run.seconds)
+        cold = run_env(envs["cached"], actions, seed)
+        hits, misses = count_hits(cold.visits, seen)
+        samples["cached_cold_sps"].append(len(actions) / cold.seconds)
+        warm_seconds, warm_hits, warm_misses = 0.0, 0, 0
+        for _ in range(CACHE_WARM_PASSES):
+            warm = run_env(envs["cached"], actions, seed)
+            h, m = count_hits(warm.visits, seen)
+            warm_seconds += warm.seconds
+            warm_hits, warm_misses = warm_hits + h, warm_misses + m
+        samples["cached_sps"].append(CACHE_WARM_PASSES * len(actions) / warm_seconds)
+        cache_passes.append(
+            {
+                "seed": seed,
+                "first_pass_hits": hits,
+                "first_pass_misses": misses,
+                "warm_pass_hits": warm_hits,
+                "warm_pass_misses": warm_misses,
+            }
+        )
+    out: dict[str, Any] = {k: median(v) for k, v in samples.items()}
+    out["samples"] = {k: [round(x, 2) for x in v] for k, v in samples.items()}
+    out["raw_matches_env"] = raw_matches_env
+    out["gl_renderer"] = raw.gl_renderer()
+    out["cache"] = {
+        "obs_cache_size": cache_size,
+        "warm_passes": CACHE_WARM_PASSES,
+        "unique_poses": len(seen),
+        "passes": cache_passes,
+    }
+    if spec.profile:  # from a start no timed repeat used, so the visibility memo is cold too
+        out["profile"] = {
+            name: profile_env(envs[name], actions, spec.seed + spec.repeats)
+            for name in ("rgb", "detections")
+        }
+    raw.close()
+    for env in envs.values():
+        env.close()
+    out.update(_reset_times(spec))
+    return out
+
+
+def _reset_times(spec: BenchSpec) -> dict[str, float | None]:
+    """Reset times of fresh envs, without and with ``compute_optimal_length``."""
+    import gymnasium as gym
+
+    out: dict[str, float | None] = {}
+    n = max(3, 2 * spec.repeats)
+    for optimal, suffix in ((False, ""), (True, "_optimal")):
+        env = gym.make(ENV_ID, **env_kwargs(spec, ("rgb", "target"), optimal=optimal))
+        t0 = time.perf_counter()
+        env.reset(seed=spec.seed)
+        out[f"first_reset{suffix}_ms"] = 1e3 * (time.perf_counter() - t0)
+        times = []
+        for i in range(n):
+            t0 = time.perf_counter()
+            env.reset(seed=spec.seed + 1000 + i)
+            times.append(1e3 * (time.perf_counter() - t0))
+        out[f"reset{suffix}_ms"] = median(times)
+        out[f"reset{suffix}_max_ms"] = max(times)
+        env.close()
+    return out
+
+
+def _run_vec(vec: Any, actions: Sequence[int], seed: int) -> float:
+    """Total steps/s of a vector env, leaving out the calls in which a sub-env auto-resets."""
+    n = vec.num_envs
+    vec.reset(seed=seed)
+    ended = np.zeros(n, dtype=bool)
+    seconds, steps = 0.0, 0
+    for a in actions:
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = vec.step(np.full(n, a))
+        dt = time.perf_counter() - t0
+        if not ended.any():  # next-step autoreset: this call reset a sub-env instead of stepping
+            seconds += dt
+            steps += n
+        ended = np.asarray(terminated) | np.asarray(truncated)
+    return steps / seconds
+
+
+def _cpu_seconds(pids: Sequence[int]) -> float:
+    """User + system CPU seconds used so far by processes `pids` (Linux; 0 elsewhere)."""
+    total = 0.0
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return total
+
+
+def _worker_vec(spec: BenchSpec) -> dict[str, Any]:
+    """``make_vec`` async with 2 workers and with 1, repeats interleaved."""
+    import gymnasium as gym
+
+    actions = action_sequence(spec.steps, spec.seed)
+    kwargs = env_kwargs(spec, ("rgb", "target"))
+    vecs = {
+        n: gym.make_vec(
+            ENV_ID,
+            num_envs=n,
+            vectorization_mode="async",
+            # forkserver: safe whatever the parent rendered (EGL contexts do not survive fork).
+            vector_kwargs={"context": "forkserver"},
+            **kwargs,
+        )
+        for n in (2, 1)
+    }
+    samples: dict[int, list[float]] = {2: [], 1: []}
+    # The workers are children of the forkserver, not of this process: count their CPU here.
+    pids = [p.pid for vec in vecs.values() for p in vec.processes]
+    try:
+        for vec in vecs.values():  # workers compile their scenes and warm up: not timed
+            _run_vec(vec, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+        for r in range(spec.repeats):
+            for n, vec in vecs.items():
+                samples[n].append(_run_vec(vec, actions, spec.seed + r))
+        worker_cpu = _cpu_seconds(pids)  # over their whole lives, start-up included
+    finally:
+        for vec in vecs.values():
+            vec.close()
+    return {
+        "worker_cpu_s": worker_cpu,
+        "vec2_sps": median(samples[2]),
+        "vec1_sps": median(samples[1]),
+        "samples": {"vec2_sps": samples[2], "vec1_sps": samples[1]},
+    }
+
+
+def _max_rss_mb() -> float:
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / (1024 * 1024) if sys.platform == "darwin" else kb / 1024
+
+
+def _worker_rss(spec: BenchSpec) -> dict[str, Any]:
+    """Peak RSS of a fresh process that builds one env and steps it, and of its imports alone."""
+    import dm_control.mujoco  # noqa: F401
+    import gymnasium as gym
+    import mujoco  # noqa: F401
+
+    import mjnav.env
+    import mjnav.sim  # noqa: F401
+
+    base = _max_rss_mb()
+    env = gym.make(ENV_ID, **env_kwargs(spec, ("rgb", "target")))
+    run_env(env, action_sequence(spec.steps, spec.seed), spec.seed)
+    peak = _max_rss_mb()
+    env.close()
+    return {"rss_mb": peak, "rss_import_mb": base, "rss_env_mb": peak - base}
+
+
+def _worker_miniworld(spec: BenchSpec) -> dict[str, Any]:
+    """Miniworld's OneRoom and Maze at the same resolution, headless through pyglet's EGL."""
+    import pyglet
+
+    # Headless EGL (pyglet >= 1.4); must be set before miniworld imports pyglet.gl.
+    pyglet.options["headless"] = True
+    import gymnasium as gym
+    import miniworld
+
+    out: dict[str, Any] = {
+        "miniworld_version": getattr(miniworld, "__version__", None),
+        "pyglet_version": pyglet.version,
+        "miniworld_headless": 'pyglet.options["headless"] = True',
+        "samples": {},
+    }
+    for key, env_id in MINIWORLD_ENVS.items():
+        env = gym.make(env_id, obs_width=spec.size, obs_height=spec.size)
+        actions = action_sequence(spec.steps, spec.seed, int(env.action_space.n))
+        _run_miniworld(env, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+        rates = []
+        for r in range(spec.repeats):
+            rates.append(len(actions) / _run_miniworld(env, actions, spec.seed + r))
+        if key == "miniworld_oneroom_sps":
+            out["miniworld_oneroom_rss_mb"] = _max_rss_mb()
+        env.close()
+        out[key] = median(rates)
+        out["samples"][key] = rates
+    return out
+
+
+def _run_miniworld(env: Any, actions: Sequence[int], seed: int) -> float:
+    env.reset(seed=seed)
+    seconds = 0.0
+    for a in actions:
+        t0 = time.perf_counter()
+        _, _, terminated, truncated, _ = env.step(a)
+        seconds += time.perf_counter() - t0
+        if terminated or truncated:
+            env.reset()
+    return seconds
+
+
+WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
+    "main": _worker_main,
+    "vec": _worker_vec,
+    "rss": _worker_rss,
+    "miniworld": _worker_miniworld,
+}
+
+
+def run_worker(name: str, spec: BenchSpec, timeout: float) -> dict[str, Any]:
+    """Run one worker in a fresh Python process (its own GL contexts and its own peak RSS)."""
+    import mjnav
+
+    root = str(Path(mjnav.__file__).resolve().parents[1])
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
+    with tempfile.TemporaryDirectory(prefix="mjnav-bench-") as tmp:
+        spec_path, out_path = Path(tmp, "spec.json"), Path(tmp, "out.json")
+        spec_path.write_text(json.dumps(asdict(spec)))
+        cmd = [sys.executable, "-m", "mjnav.commands.bench", "--worker", name]
+        proc = subprocess.run(
+            [*cmd, "--spec", str(spec_path), "--worker-out", str(out_path)],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            check=False,
+        )
+        if proc.returncode != 0 or not out_path.exists():
+            tail = (proc.stderr or proc.stdout).strip()[-3000:]
+            raise RuntimeError(f"bench worker {name!r} failed (exit {proc.returncode}):\n{tail}")
+        return json.loads(out_path.read_text())

@@ -1,0 +1,124 @@
+"""``mjnav demo``: the newcomer's main job, growing with the optional parts that are installed.
+
+Always: contact sheets of one scene per kind, and the oracle and random agents on the first val
+episodes (the reference rows of the paper's Table 1). With the ``viz`` extra: those episodes
+recorded to ``episodes.rrd``. With the ``agent`` extra: a short training run of the quick preset,
+its evaluation, and its episodes recorded too.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from mjnav import ENV_ID
+from mjnav.episodes import RandomAgent, ShortestPathAgent, load, run_episodes, spread
+from mjnav.metrics import format_table, summarize_by_kind
+
+DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
+
+
+def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> int:
+    """Write pictures, the reference table and (if installed) recordings and a trained agent."""
+    from mjnav.commands.gallery import contact_sheet
+
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    report: list[str] = ["# mjnav demo", ""]
+    print("[1/4] contact sheets of one scene per kind")
+    for name in DEMO_SCENES:
+        path = contact_sheet(name, out / "scenes" / f"{name}.png")
+        report.append(f"- scene {name}: {path}")
+        print(f"      {path}")
+
+    print(f"[2/4] oracle and random agents on {episodes} val episodes")
+    eps = spread(load("val"), episodes)
+    env = gym.make(ENV_ID, scenes="val", observations=("rgb", "target"), render_size=96)
+    rows = {}
+    for name, agent in (
+        ("Random", RandomAgent(seed=0)),
+        ("Oracle (shortest path)", ShortestPathAgent(env)),
+    ):
+        rows[name] = summarize_by_kind(run_episodes(env, agent, eps))
+    env.close()
+    table = format_table(rows, title=f"val, {len(eps)} episodes")
+    print(table)
+    report += ["", "```", table, "```"]
+
+    has_viz = importlib.util.find_spec("rerun") is not None and importlib.util.find_spec("viz")
+    if has_viz:
+        print("[3/4] recording 2 oracle and 2 random episodes to Rerun")
+        from mjnav.commands.record import record
+
+        rrd = out / "random.rrd"
+        common: dict[str, Any] = {"scenes": "val", "episodes": 2, "size": 128, "quiet": True}
+        print(record(out / "episodes.rrd", agent="oracle", **common), file=sys.stderr)
+        print(record(rrd, agent="random", seed=1, **common), file=sys.stderr)
+        report += [
+            "",
+            f"Recordings: `rerun {out / 'episodes.rrd'}` (oracle), `rerun {rrd}` (random)",
+        ]
+        print(f"      open with: rerun {out / 'episodes.rrd'}   (random agent: rerun {rrd})")
+    else:
+        print("[3/4] skipped Rerun recordings (pip install 'mjnav[viz]')")
+
+    has_agent = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("agents")
+    if train_minutes > 0 and has_agent:
+        print(f"[4/4] training CResT's quick preset for {train_minutes:g} min, then evaluating it")
+        from agents.crest.train import quick_demo
+
+        ckpt = quick_demo(out / "crest_quick", minutes=train_minutes, quiet=True)
+        result = out / "crest_quick_eval.json"
+        _evaluate(ckpt, result)
+        report += [
+            "",
+            f"CResT quick preset: checkpoint {ckpt}, greedy eval on its training scenes {result}",
+            f"learning curve: python -m agents.crest.tools.curves {out / 'crest_quick'}",
+        ]
+        if has_viz:
+            from mjnav.commands.record import record
+
+            rrd = out / "crest_quick.rrd"
+            done = record(rrd, scenes="bathroom_07", agent=f"checkpoint:{ckpt}", episodes=2,
+                          size=64, max_steps=50, quiet=True)  # fmt: skip
+            print(done, file=sys.stderr)
+            report.append(f"its episodes: rerun {rrd}")
+            print(f"      its episodes: rerun {rrd}")
+    elif train_minutes <= 0:
+        print("[4/4] skipped training (--train-minutes 0)")
+    else:
+        print("[4/4] skipped training (pip install 'mjnav[agent]')")
+
+    report += ["", f"Took {time.perf_counter() - t0:.0f} s."]
+    (out / "summary.md").write_text("\n".join(report) + "\n")
+    (out / "reference.json").write_text(json.dumps(rows, indent=1))
+    print(f"summary: {out / 'summary.md'}")
+    return 0
+
+
+#: The quick run's evaluation: greedy, 40 episodes of its training scenes, 50 steps each.
+EVAL_EPISODES, EVAL_MAX_STEPS = 40, 50
+
+
+def _evaluate(checkpoint: Path, out: Path) -> None:
+    """Evaluate `checkpoint` greedily on its training scenes (``mjnav eval``'s JSON to `out`)."""
+    import torch
+
+    from agents.crest.evaluate import evaluate, format_result, write_json
+
+    torch.set_num_threads(1)  # batch-1 inference
+    result = evaluate(
+        "checkpoint",
+        split="train",
+        checkpoint=str(checkpoint),
+        episodes=EVAL_EPISODES,
+        max_steps=EVAL_MAX_STEPS,
+    )
+    print(format_result(result))
+    write_json(result, out)

@@ -1,0 +1,273 @@
+"""``mjnav record``: run an agent in mjnav scenes and save the episodes as a Rerun ``.rrd`` file."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+
+from mjnav import ENV_ID, OBSERVATION_KEYS
+
+if TYPE_CHECKING:
+    from viz.wrapper import RerunRecorder
+
+#: Program name in usage and help (``python -m mjnav.commands.record`` says the same).
+PROG = "mjnav record"
+
+
+def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
+    """An agent from its command-line spec: ``random``, ``oracle`` or ``checkpoint:PATH``.
+
+    Raises:
+        ValueError: for an unknown spec or a missing checkpoint file.
+        ImportError: when ``checkpoint:`` is used but the CResT agent code is unavailable.
+    """
+    from mjnav.episodes import RandomAgent, ShortestPathAgent
+
+    if spec == "random":
+        return RandomAgent(env.action_space.n, seed=seed)
+    if spec == "oracle":
+        return ShortestPathAgent(env)
+    if spec.startswith("checkpoint:"):
+        path = spec.split(":", 1)[1]
+        if not path or not Path(path).exists():
+            raise ValueError(f"checkpoint file not found: {path!r} (give --agent checkpoint:PATH)")
+        try:
+            from agents.crest.agent import load_agent
+        except ImportError as err:
+            raise ImportError(
+                "--agent checkpoint:PATH needs the CResT agent (agents.crest.agent.load_agent) "
+                "and torch: "
+                f"install the agent extra (`pip install 'mjnav[agent]'`) in a full checkout ({err})"
+            ) from err
+        return load_agent(path, env)
+    raise ValueError(f"unknown agent {spec!r}; valid: random, oracle, checkpoint:PATH")
+
+
+@dataclass(frozen=True)
+class Recorded:
+    """What ``record`` wrote: completed episodes, their successes and ticks, and where."""
+
+    path: str
+    episodes: int
+    successes: int
+    steps: int
+    seconds: float
+    interrupted: bool
+
+    def __str__(self) -> str:
+        size_mb = os.path.getsize(self.path) / 1e6
+        return (
+            f"wrote {self.episodes} episode(s), {self.steps} frames, "
+            f"success {self.successes}/{self.episodes}, {size_mb:.2f} MB, {self.seconds:.1f} s "
+            f"-> {self.path}  (view: rerun {self.path})"
+        )
+
+
+def open_recording(
+    out: str | os.PathLike[str],
+    *,
+    scenes: str = "kitchen_01",
+    agent: str = "oracle",
+    seed: int = 0,
+    size: int = 224,
+    jpeg_quality: int = 90,
+    max_steps: int | None = None,
+    map_size: int = 512,
+    depth: bool = True,
+    segmentation: bool = True,
+) -> tuple[RerunRecorder, Any]:
+    """The recording env (a ``RerunRecorder`` writing `out`) and the agent from spec `agent`.
+
+    Raises:
+        RecordingPathError: `out` cannot be written (checked before any scene is built).
+        ValueError: bad arguments, scene names or agent spec.
+        ImportError: ``checkpoint:`` without the agent extra.
+    """
+    if not 0 <= jpeg_quality <= 100:
+        raise ValueError("--jpeg-quality must be in 0..100 (0 = raw)")
+    from viz.rrd import check_output_path
+    from viz.wrapper import RerunRecorder
+
+    check_output_path(out)  # before building any scene: a bad path must fail in milliseconds
+    kwargs: dict[str, Any] = {}
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
+    base = gym.make(
+        ENV_ID,
+        scenes=scenes,
+        observations=OBSERVATION_KEYS,
+        render_size=size,
+        render_mode="rgb_array",
+        **kwargs,
+    )
+    actor = make_agent(agent, base, seed)
+    env = RerunRecorder(
+        base,
+        out,
+        jpeg_quality=jpeg_quality or None,
+        depth=depth,
+        segmentation=segmentation,
+        map_size=map_size,
+    )
+    return env, actor
+
+
+def record_episodes(
+    env: RerunRecorder, agent: Any, episodes: int, *, seed: int | None = 0, quiet: bool = False
+) -> Recorded:
+    """Run `episodes` episodes of `agent` in the recording `env`, then finalize the file.
+
+    The first reset uses `seed`. Ctrl-C or SIGTERM stops the run and keeps the completed
+    episodes (``interrupted`` is set).
+    """
+    from mjnav.episodes import run_episode
+
+    # SIGTERM (e.g. a job scheduler) gets the same clean shutdown as Ctrl-C.
+    old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+    bar = _progress(episodes, quiet)
+
+    def on_step(obs: Any, action: Any, reward: float, te: bool, tr: bool, info: dict) -> None:
+        if bar is not None:
+            bar.set_postfix(
+                steps=env.steps_recorded, episode_step=info["episode_length"], refresh=False
+            )
+
+    successes, interrupted, t0 = 0, False, time.perf_counter()
+    try:
+        for ep in range(episodes):
+            result = run_episode(env, agent, seed=seed if ep == 0 else None, on_step=on_step)
+            successes += result["success"]
+            if bar is not None:
+                bar.set_postfix(steps=env.steps_recorded, success=f"{successes}/{ep + 1}")
+                bar.update(1)
+    except KeyboardInterrupt:
+        interrupted = True
+        print("\ninterrupted: keeping the completed episodes", file=sys.stderr)
+    finally:
+        if bar is not None:
+            bar.close()
+        env.close()
+        signal.signal(signal.SIGTERM, old_term)
+    return Recorded(
+        path=env.path,
+        episodes=env.episodes_recorded,
+        successes=successes,
+        steps=env.steps_recorded,
+        seconds=time.perf_counter() - t0,
+        interrupted=interrupted,
+    )
+
+
+def record(
+    out: str | os.PathLike[str], *, episodes: int = 1, seed: int = 0, quiet: bool = False, **kw: Any
+) -> Recorded:
+    """Record `episodes` episodes to `out`; `kw` are the keywords of ``open_recording``.
+
+    Raises:
+        RecordingPathError, ValueError, ImportError: as ``open_recording``.
+    """
+    if episodes < 1:
+        raise ValueError("--episodes must be >= 1")
+    env, agent = open_recording(out, seed=seed, **kw)
+    return record_episodes(env, agent, episodes, seed=seed, quiet=quiet)
+
+
+def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
+    """The ``mjnav record`` command line (the keywords of ``record``)."""
+    p = argparse.ArgumentParser(
+        prog=prog,
+        description="Run an agent in mjnav scenes and save every completed episode to a "
+        "Rerun .rrd file "
+        "(open it with `rerun FILE.rrd`).",
+    )
+    p.add_argument(
+        "--scenes",
+        default="kitchen_01",
+        help="scene name (kitchen_01) or split (train, val, test, all)",
+    )
+    p.add_argument(
+        "--agent", default="oracle", help="random | oracle | checkpoint:PATH (default: oracle)"
+    )
+    p.add_argument("--episodes", type=int, default=1, help="number of episodes (default: 1)")
+    p.add_argument("--out", required=True, help="output file, must end in .rrd")
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="seed of the first reset and the random agent (default: 0)",
+    )
+    p.add_argument(
+        "--size", type=int, default=224, help="egocentric image side in pixels (default: 224)"
+    )
+    p.add_argument(
+        "--jpeg-quality",
+        type=int,
+        default=90,
+        help="JPEG quality 1-100 of the ego RGB; 0 = raw pixels (default: 90)",
+    )
+    p.add_argument(
+        "--max-steps", type=int, default=None, help="step limit per episode (default: the env's)"
+    )
+    p.add_argument(
+        "--map-size", type=int, default=512, help="top-down map side in pixels (default: 512)"
+    )
+    p.add_argument("--no-depth", action="store_true", help="do not record depth")
+    p.add_argument(
+        "--no-segmentation", action="store_true", help="do not record segmentation and detections"
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _progress(total: int, quiet: bool) -> Any:
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm comes with dm_control
+        return None
+    return tqdm(
+        total=total, unit="ep", desc="recording", disable=quiet or None, file=sys.stderr, leave=True
+    )
+
+
+def _raise_interrupt(signum: int, frame: Any) -> None:
+    raise KeyboardInterrupt(f"signal {signum}")
+
+
+def main(argv: list[str] | None = None, prog: str = PROG) -> int:
+    """Entry point of ``mjnav record``; returns the exit status (130 when interrupted)."""
+    args = build_parser(prog).parse_args(argv)
+    from viz.rrd import RecordingPathError
+
+    try:
+        if args.episodes < 1:
+            raise ValueError("--episodes must be >= 1")
+        env, agent = open_recording(
+            args.out,
+            scenes=args.scenes,
+            agent=args.agent,
+            seed=args.seed,
+            size=args.size,
+            jpeg_quality=args.jpeg_quality,
+            max_steps=args.max_steps,
+            map_size=args.map_size,
+            depth=not args.no_depth,
+            segmentation=not args.no_segmentation,
+        )
+    except (RecordingPathError, ValueError, ImportError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    done = record_episodes(env, agent, args.episodes, seed=args.seed, quiet=args.quiet)
+    print(done, file=sys.stderr)
+    return 130 if done.interrupted else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,45 @@
+"""Atomic file writes: readers see the old file or the new one, never a half-written one."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+from typing import IO, Any
+
+
+@contextlib.contextmanager
+def atomic_write(
+    path: str | os.PathLike[str], mode: str = "w", *, fsync: bool = False
+) -> Iterator[IO[Any]]:
+    """Open a temp file next to `path` for writing and move it onto `path` when the block ends.
+
+    A block that raises leaves `path` as it was and removes the temp file. Parent folders are
+    created.
+
+    Args:
+        path: The file to (re)write.
+        mode: ``"w"`` for text, ``"wb"`` for bytes.
+        fsync: Flush the data to disk before the rename (for checkpoints that must survive a crash
+            of the machine, not only of the process).
+
+    Example:
+        ``with atomic_write(p) as f: json.dump(doc, f)``
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"mode must be 'w' or 'wb', got {mode!r}")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, mode) as f:
+            yield f
+            if fsync:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise

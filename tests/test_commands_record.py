@@ -1,0 +1,111 @@
+"""``mjnav record``: Ctrl-C keeps the completed episodes, bad paths and agents fail early."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("rerun")
+
+from rrd_helpers import REPO, read_rrd, run_episode, verify
+
+import mjnav
+from mjnav.commands import record as record_cli
+
+
+class InterruptingAgent:
+    """An oracle that raises KeyboardInterrupt (a simulated Ctrl-C) at its n-th action."""
+
+    def __init__(self, env, n: int):
+        self.inner, self.n, self.calls = mjnav.ShortestPathAgent(env), n, 0
+
+    def reset(self):
+        self.inner.reset()
+
+    def act(self, obs, info):
+        self.calls += 1
+        if self.calls == self.n:
+            raise KeyboardInterrupt
+        return self.inner.act(obs, info)
+
+
+def test_ctrl_c_keeps_completed_episodes(tmp_path, monkeypatch, capsys):
+    path = tmp_path / "interrupted.rrd"
+    made = {}
+
+    def fake_make_agent(spec, env, seed=None):
+        probe = mjnav.ShortestPathAgent(env)
+        env.reset(seed=0)
+        # Interrupt three actions into the second episode.
+        first = len(run_episode(env, probe, seed=0)) - 1
+        made["first_len"] = first
+        made["agent"] = InterruptingAgent(env, first + 3)
+        return made["agent"]
+
+    monkeypatch.setattr(record_cli, "make_agent", fake_make_agent)
+    args = [
+        "--scenes",
+        "kitchen_01",
+        "--episodes",
+        "3",
+        "--out",
+        str(path),
+        "--size",
+        "64",
+        "--quiet",
+    ]
+    status = record_cli.main(args)
+    assert status == 130
+    assert "interrupted" in capsys.readouterr().err
+    assert path.exists() and not Path(str(path) + ".partial").exists()
+    data = read_rrd(path)
+    rgb = data["/world/agent/camera/rgb"]
+    # Exactly the first episode: its reset frame and its steps, nothing of the second.
+    assert set(rgb["episode"]) == {0}
+    assert len(rgb["step"]) == made["first_len"] + 1
+    assert len(data["/episodes/success"]["step"]) == 1
+    verify(path)
+
+
+def test_unwritable_path_fails_before_work(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    bad = blocker / "out.rrd"
+    # The CLI reports it before building any scene (a bad scene name would fail later).
+    status = record_cli.main(["--scenes", "no_such_scene", "--out", str(bad), "--quiet"])
+    assert status == 2
+    err = capsys.readouterr().err
+    assert "cannot write" in err and str(bad) in err
+
+
+def test_cli_random_agent_and_bad_checkpoint(tmp_path, capsys):
+    out = tmp_path / "random.rrd"
+    args = ["--scenes", "bathroom_01", "--agent", "random", "--episodes", "2", "--out", str(out)]
+    assert (
+        record_cli.main(
+            [*args, "--size", "32", "--max-steps", "4", "--jpeg-quality", "0", "--quiet"]
+        )
+        == 0
+    )
+    data = read_rrd(out)
+    assert set(data["/world/agent/camera/rgb"]["episode"]) == {0, 1}
+    assert "wrote 2 episode(s)" in capsys.readouterr().err
+    status = record_cli.main(
+        ["--agent", "checkpoint:/no/such.pt", "--out", str(tmp_path / "c.rrd")]
+    )
+    assert status == 2
+    assert "checkpoint file not found" in capsys.readouterr().err
+
+
+def test_python_m_entry_point(tmp_path):
+    res = subprocess.run(
+        [sys.executable, "-m", "mjnav.commands.record", "--help"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert res.returncode == 0 and "--jpeg-quality" in res.stdout
