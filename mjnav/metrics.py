@@ -2,7 +2,8 @@
 
 An episode record is any mapping with ``success`` (bool), ``episode_length`` (actions taken,
 including the final DONE), ``optimal_length`` (shortest-path actions plus 1 for DONE, SPEC §6),
-``distance_to_success`` (metres at the end) and, for per-kind summaries, ``scene``.
+``distance_to_success`` (metres at the end) and, for per-kind summaries, ``scene``. DTS averages
+the finite distances only (``mean``).
 """
 
 from __future__ import annotations
@@ -41,8 +42,12 @@ def spl(successes: Sequence[bool], optimal: Sequence[float], taken: Sequence[flo
 
 
 def mean(values: Iterable[float]) -> float:
-    """Mean of finite values (NaN when empty)."""
-    vals = [float(v) for v in values]
+    """Mean of the finite values (NaN when there are none).
+
+    DTS uses it: an episode that ends where no success position is reachable has an infinite
+    distance, which would otherwise turn the whole table's DTS into inf.
+    """
+    vals = [v for v in map(float, values) if math.isfinite(v)]
     return sum(vals) / len(vals) if vals else math.nan
 
 

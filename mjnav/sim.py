@@ -70,6 +70,11 @@ class Simulator:
         self._index_instances()
         self._index_obstacles()
         self._cameras: dict[tuple[str, int], engine.Camera] = {}
+        # Readback buffers of the ego camera and its segid table (made at the first render).
+        self._rgb_buffer: np.ndarray | None = None
+        self._seg_buffer: np.ndarray | None = None
+        self._depth_buffer: np.ndarray | None = None
+        self._seg_table: np.ndarray | None = None
         self._ego_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING))
         self._map_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_MARKER))
         self._ray_groups = np.zeros(6, dtype=np.uint8)
@@ -245,21 +250,75 @@ class Simulator:
         self, *, rgb: bool = True, depth: bool = False, segmentation: bool = False
     ) -> dict[str, np.ndarray]:
         """Egocentric frames at the current pose: any of rgb (H, W, 3) uint8, depth (H, W)
-        float32 metres, and ``instance`` (H, W) int32 target-instance ids (-1 elsewhere)."""
+        float32 metres, and ``instance`` (H, W) int32 target-instance ids (-1 elsewhere).
+
+        One scene update and at most two GL passes per call: rgb and depth come from the same
+        colour pass (dm_control's ``Camera.render`` would draw once per image), and the
+        segmentation pass is decoded through a segid -> instance table built once per scene.
+        """
         cam = self._camera("ego", self.size)
+        cam.update(scene_option=self._ego_option)
+        ctx = self.physics.contexts
+        with ctx.gl.make_current() as gl:
+            gl.call(self._draw, cam, rgb or depth, depth, segmentation)
         out: dict[str, np.ndarray] = {}
         if rgb:
-            out["rgb"] = cam.render(scene_option=self._ego_option).copy()
+            out["rgb"] = self._rgb_buffer[::-1].copy()  # GL's first row is the image's bottom
         if depth:
-            out["depth"] = cam.render(depth=True, scene_option=self._ego_option).astype(np.float32)
+            extent = self.model.stat.extent
+            near = self.model.vis.map.znear * extent
+            far = self.model.vis.map.zfar * extent
+            # dm_control's conversion from the [0, 1] depth buffer to metres, in float32.
+            out["depth"] = (near / (1 - self._depth_buffer[::-1] * (1 - near / far))).astype(
+                np.float32
+            )
         if segmentation:
-            seg = cam.render(segmentation=True, scene_option=self._ego_option)
-            geom_ids, obj_types = seg[..., 0], seg[..., 1]
-            is_geom = obj_types == int(mujoco.mjtObj.mjOBJ_GEOM)
-            inst = np.full(geom_ids.shape, -1, dtype=np.int32)
-            inst[is_geom] = self.geom_instance[geom_ids[is_geom]]
-            out["instance"] = inst
+            seg = self._seg_buffer[::-1].astype(np.int32)
+            segid = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
+            out["instance"] = self._segid_instance(cam)[segid]
         return out
+
+    def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
+        """The GL passes of ``render`` (runs on dm_control's GL thread)."""
+        size = self.size
+        if self._rgb_buffer is None or self._rgb_buffer.shape[0] != size:
+            self._rgb_buffer = np.empty((size, size, 3), dtype=np.uint8)
+            self._seg_buffer = np.empty((size, size, 3), dtype=np.uint8)
+            self._depth_buffer = np.empty((size, size), dtype=np.float32)
+        rect, scn = mujoco.MjrRect(0, 0, size, size), cam.scene.ptr
+        con = self.physics.contexts.mujoco.ptr
+        if colour:
+            mujoco.mjr_render(rect, scn, con)
+            depth_buffer = self._depth_buffer if depth else None
+            mujoco.mjr_readPixels(self._rgb_buffer, depth_buffer, rect, con)
+        if segmentation:
+            flags = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
+            before = [scn.flags[f] for f in flags]
+            for f in flags:
+                scn.flags[f] = 1
+            try:
+                mujoco.mjr_render(rect, scn, con)
+                mujoco.mjr_readPixels(self._seg_buffer, None, rect, con)
+            finally:
+                for f, v in zip(flags, before, strict=True):
+                    scn.flags[f] = v
+
+    def _segid_instance(self, cam: engine.Camera) -> np.ndarray:
+        """Table from a segmentation colour (segid + 1; 0 is background) to a target-instance id.
+
+        The scene is static and the ego options never change, so ``mjv_updateScene`` lists the
+        same geoms in the same order every time: the table is built once (rebuilt if the number
+        of scene geoms ever changes).
+        """
+        scn = cam.scene.ptr
+        if self._seg_table is None or len(self._seg_table) != scn.ngeom + 1:
+            table = np.full(scn.ngeom + 1, -1, dtype=np.int32)
+            geom = int(mujoco.mjtObj.mjOBJ_GEOM)
+            for g in scn.geoms[: scn.ngeom]:
+                if g.segid != -1 and g.objtype == geom:
+                    table[g.segid + 1] = self.geom_instance[g.objid]
+            self._seg_table = table
+        return self._seg_table
 
     def render_map(self, pose: Pose | None = None, size: int = 512) -> np.ndarray:
         """Top-down orthographic view of the room with the agent marker at `pose`."""

@@ -1,0 +1,58 @@
+"""The simulator's fast ego render against dm_control's own ``Camera.render``, pixel for pixel."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+import pytest
+
+from mjnav.navigation import NavMesh
+from mjnav.rules import Pose
+from mjnav.scenes import build
+from mjnav.sim import Simulator
+
+
+@pytest.mark.parametrize("name", ["kitchen_01", "bathroom_07"])
+def test_one_pass_render_equals_dm_control_camera(name):
+    """rgb and depth from one colour pass, and segmentation decoded through the cached segid
+    table, are exactly what dm_control renders with one pass per image and its own decoding."""
+    sim = Simulator(build(name), size=40)
+    try:
+        pts = NavMesh(sim).reachable_points()
+        rng = np.random.default_rng(3)
+        cam = sim._camera("ego", sim.size)
+        seen = 0
+        for _ in range(8):
+            x, y = pts[rng.integers(len(pts))]
+            yaw, pitch = 45.0 * int(rng.integers(8)), 30.0 * int(rng.integers(-1, 3))
+            sim.set_pose(Pose(float(x), float(y), yaw, pitch))
+            fast = sim.render(rgb=True, depth=True, segmentation=True)
+            # dm_control returns views of its buffers: copy before the next pass overwrites them.
+            rgb = cam.render(scene_option=sim._ego_option).copy()
+            depth = cam.render(depth=True, scene_option=sim._ego_option).astype(np.float32)
+            seg = cam.render(segmentation=True, scene_option=sim._ego_option)
+            ids, types = seg[..., 0], seg[..., 1]
+            inst = np.full(ids.shape, -1, np.int32)
+            is_geom = types == int(mujoco.mjtObj.mjOBJ_GEOM)
+            inst[is_geom] = sim.geom_instance[ids[is_geom]]
+            np.testing.assert_array_equal(fast["rgb"], rgb)
+            np.testing.assert_array_equal(fast["depth"], depth)
+            np.testing.assert_array_equal(fast["instance"], inst)
+            assert fast["depth"].dtype == np.float32 and fast["instance"].dtype == np.int32
+            seen += int((inst >= 0).any())
+        assert seen > 0, "no pose saw a target instance: the segmentation check compared -1s"
+    finally:
+        sim.close()
+
+
+def test_render_returns_fresh_arrays():
+    """Each call returns new arrays (not views of the readback buffers)."""
+    sim = Simulator(build("bathroom_07"), size=24)
+    try:
+        sim.set_pose(Pose(1.0, 1.0, 0.0, 0.0))
+        a = sim.render(rgb=True, depth=True, segmentation=True)
+        b = sim.render(rgb=True, depth=True, segmentation=True)
+        for key in ("rgb", "depth", "instance"):
+            assert not np.shares_memory(a[key], b[key]), key
+    finally:
+        sim.close()

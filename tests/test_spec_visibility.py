@@ -1,0 +1,513 @@
+"""SPEC §3-§5, the 1.5 m rule, checked against an independent visibility oracle.
+
+The oracle here is written from the spec, not from ``mjnav``'s code: instances are the compiled
+model's root bodies named ``{Category}_{n}``, their points are their geoms' centres, the camera
+frame is rebuilt from yaw/pitch with numpy, the field of view is 90 deg on a square image, the
+range is the horizontal distance from the agent's axis, and occlusion is ``mujoco.mj_ray`` from
+the eye. Only poses where the verdict holds with a margin are compared with the env, and each
+rule (range, field of view, occlusion, category) must decide some of the compared cases, so
+changing any one of them in ``mjnav`` makes a test here fail.
+
+Internals touched (the only ones): ``env.unwrapped.world.sim.model`` (the compiled ``MjModel``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+import gymnasium
+import mujoco
+import numpy as np
+import pytest
+
+import mjnav
+from mjnav import CATEGORIES, Action
+
+EYE = 1.5
+RANGE = 1.5
+RADIUS = 0.2
+STEP_PENALTY = -0.001
+SUCCESS_REWARD = 5.0
+SCENES = ("living_room_02", "kitchen_02")
+
+
+def compiled_model(env) -> mujoco.MjModel:
+    """The one internal this file reads: the env's compiled MuJoCo model."""
+    return env.unwrapped.world.sim.model
+
+
+class Oracle:
+    """Independent geometry of one compiled scene: instances, obstacles, rays, frustum."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.m = model
+        self.d = mujoco.MjData(model)
+        mujoco.mj_kinematics(self.m, self.d)
+        m = self.m
+        agent = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "agent")
+        self.agent_body = agent
+        self.instances: list[tuple[str, int, np.ndarray]] = []  # (category, root body, geom ids)
+        pat = re.compile(r"^([A-Za-z]+)_(\d+)/?$")
+        for body in range(1, m.nbody):
+            if m.body_parentid[body] != 0:
+                continue
+            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, body) or ""
+            hit = pat.match(name)
+            if hit and hit.group(1) in CATEGORIES:
+                geoms = np.flatnonzero(m.body_rootid[m.geom_bodyid] == body)
+                self.instances.append((hit.group(1), body, geoms))
+        self.geom_root = m.body_rootid[m.geom_bodyid]
+        # World AABBs of all geoms, from the local AABB and the world rotation.
+        xmat = self.d.geom_xmat.reshape(-1, 3, 3)
+        centre = self.d.geom_xpos + np.einsum("nij,nj->ni", xmat, m.geom_aabb[:, :3])
+        half = np.einsum("nij,nj->ni", np.abs(xmat), m.geom_aabb[:, 3:])
+        lo, hi = centre - half, centre + half
+        not_agent = m.geom_bodyid != agent
+        # Everything between the floor and well above the agent's head (the wide set), and
+        # everything clearly standing on the floor at body height (the narrow set).
+        wide = not_agent & (hi[:, 2] > 0.02) & (lo[:, 2] < 2.0)
+        narrow = not_agent & (hi[:, 2] > 0.1) & (lo[:, 2] < 1.0)
+        self.boxes_wide = np.stack([lo[wide, 0], lo[wide, 1], hi[wide, 0], hi[wide, 1]], 1)
+        self.boxes_narrow = np.stack(
+            [lo[narrow, 0], lo[narrow, 1], hi[narrow, 0], hi[narrow, 1]], 1
+        )
+
+    def on_floor(self, x: float, y: float) -> bool:
+        """Inside the room: a ray straight down from 1 m meets the floor (and nothing else)."""
+        geomid = np.zeros(1, dtype=np.int32)
+        dist = mujoco.mj_ray(
+            self.m,
+            self.d,
+            np.array([x, y, 1.0]),
+            np.array([0.0, 0.0, -1.0]),
+            None,
+            1,
+            self.agent_body,
+            geomid,
+        )
+        return 0.99 <= dist <= 1.0 + 1e-9
+
+    def points(self, inst: int) -> np.ndarray:
+        return self.d.geom_xpos[self.instances[inst][2]]
+
+    def clearance(self, x: float, y: float, boxes: np.ndarray | None = None) -> float:
+        b = self.boxes_wide if boxes is None else boxes
+        dx = np.maximum(np.maximum(b[:, 0] - x, 0.0), x - b[:, 2])
+        dy = np.maximum(np.maximum(b[:, 1] - y, 0.0), y - b[:, 3])
+        return float(np.hypot(dx, dy).min())
+
+    def ray_hits(self, eye: np.ndarray, point: np.ndarray, inst: int) -> bool:
+        vec = point - eye
+        dist = float(np.linalg.norm(vec))
+        geomid = np.zeros(1, dtype=np.int32)
+        mujoco.mj_ray(self.m, self.d, eye, vec / dist, None, 1, self.agent_body, geomid)
+        return bool(geomid[0] >= 0 and self.geom_root[geomid[0]] == self.instances[inst][1])
+
+    def point_status(
+        self, pose, point: np.ndarray, inst: int, tan: float = 1.0
+    ) -> dict[str, bool | None]:
+        """Per rule: True (clearly passes), False (clearly fails), None (too close to call)."""
+        x, y, yaw, pitch = pose
+        eye = np.array([x, y, EYE])
+        yw, pt = math.radians(yaw), math.radians(pitch)
+        fwd = np.array([math.cos(pt) * math.cos(yw), math.cos(pt) * math.sin(yw), -math.sin(pt)])
+        right = np.array([math.sin(yw), -math.cos(yw), 0.0])
+        up = np.cross(right, fwd)
+        v = point - eye
+        horiz = math.hypot(v[0], v[1])
+        rng = True if horiz <= RANGE - 0.03 else False if horiz >= RANGE + 0.03 else None
+        z = v @ fwd
+        spread = max(abs(v @ right), abs(v @ up))  # tan(45 deg) = 1: vertical FOV 90, square
+        fov = (
+            True
+            if spread <= 0.95 * tan * z and z > 0
+            else False
+            if spread >= 1.05 * tan * z
+            else None
+        )
+        occ = self.ray_hits(eye, point, inst)
+        return {"range": rng, "fov": fov, "ray": occ}
+
+    def instance_verdict(
+        self, pose, inst: int, drop: str | None = None, tan: float = 1.0
+    ) -> bool | None:
+        """Visible (True), not visible (False) or undecided (None), optionally ignoring a rule."""
+        decided_false = True
+        for p in self.points(inst):
+            st = self.point_status(pose, p, inst, tan)
+            if drop is not None:
+                st[drop] = True
+            vals = (st["range"], st["fov"], st["ray"])
+            if all(v is True for v in vals):
+                return True
+            if not any(v is False for v in vals):
+                decided_false = False
+        return False if decided_false else None
+
+    def category_verdict(
+        self, pose, category: str, drop: str | None = None, tan: float = 1.0
+    ) -> bool | None:
+        out: bool | None = False
+        for i, (cat, _, _) in enumerate(self.instances):
+            if cat != category:
+                continue
+            v = self.instance_verdict(pose, i, drop, tan)
+            if v is True:
+                return True
+            if v is None:
+                out = None
+        return out
+
+
+def make_env(**kw):
+    kw.setdefault("observations", ("target",))
+    kw.setdefault("render_size", 32)
+    kw.setdefault("compute_optimal_length", False)
+    return gymnasium.make(mjnav.ENV_ID, scenes=list(SCENES), **kw)
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env()
+    yield e
+    e.close()
+
+
+@pytest.fixture(scope="module")
+def oracles(env):
+    out = {}
+    for s in SCENES:
+        env.reset(seed=0, options={"scene": s})
+        out[s] = Oracle(compiled_model(env))
+    return out
+
+
+CLASSES = ("visible", "fov_edge", "range", "fov", "ray", "other_category")
+
+
+def candidate_poses(oracle: Oracle):
+    """Poses around every instance: (instance, pose), in a fixed shuffled order."""
+    out = []
+    for inst in range(len(oracle.instances)):
+        c = oracle.points(inst).mean(axis=0)
+        for d in (0.8, 1.25, 1.6, 1.9):
+            for theta in (0, -25, 40, 60, 180):
+                for k in range(8):
+                    a = math.radians(45 * k + theta)
+                    x, y = round(c[0] - d * math.cos(a), 4), round(c[1] - d * math.sin(a), 4)
+                    if oracle.clearance(x, y) < RADIUS + 0.02 or not oracle.on_floor(x, y):
+                        continue
+                    best = -math.degrees(math.atan2(c[2] - EYE, d))
+                    pitch = min((-30, 0, 30, 60), key=lambda p: abs(p - best))
+                    for pp in sorted({pitch, -30 if pitch >= 30 else 60}):
+                        out.append((inst, (x, y, 45.0 * k, float(pp))))
+    rng = np.random.default_rng(0)
+    occluded = occluded_poses(oracle)
+    # The rare class (occlusion) first, so that the picking below can stop early.
+    return [occluded[i] for i in rng.permutation(len(occluded))] + [
+        out[i] for i in rng.permutation(len(out))
+    ]
+
+
+def occluded_poses(oracle: Oracle):
+    """Free spots within 1.4 m of an instance, facing it, whose eye ray to its centre is blocked."""
+    out = []
+    for inst in range(len(oracle.instances)):
+        c = oracle.points(inst).mean(axis=0)
+        for dx in np.arange(-1.4, 1.41, 0.1):
+            for dy in np.arange(-1.4, 1.41, 0.1):
+                if not 0.4 <= math.hypot(dx, dy) <= 1.4:
+                    continue
+                x, y = round(c[0] + dx, 4), round(c[1] + dy, 4)
+                eye = np.array([x, y, EYE])
+                if oracle.ray_hits(eye, c, inst) or oracle.clearance(x, y) < RADIUS + 0.02:
+                    continue
+                if not oracle.on_floor(x, y):
+                    continue
+                bearing = math.degrees(math.atan2(-dy, -dx))
+                best = -math.degrees(math.atan2(c[2] - EYE, math.hypot(dx, dy)))
+                pitch = min((-30, 0, 30, 60), key=lambda p: abs(p - best))
+                out.append((inst, (x, y, 45.0 * (round(bearing / 45) % 8), float(pitch))))
+    return out
+
+
+def classify(oracle: Oracle, inst: int, pose):
+    """(class, target, expected success) pairs for a pose near `inst`, by the deciding rule."""
+    cat = oracle.instances[inst][0]
+    full = oracle.category_verdict(pose, cat)
+    if full is True:
+        yield "visible", cat, True
+        if oracle.category_verdict(pose, cat, tan=math.tan(math.radians(36))) is False:
+            yield "fov_edge", cat, True  # visible only thanks to the outer part of the 90 deg FOV
+        for other in sorted({c for c, _, _ in oracle.instances} - {cat}):
+            if oracle.category_verdict(pose, other) is False:
+                yield "other_category", other, False
+                break
+    elif full is False:
+        for rule in ("range", "fov", "ray"):
+            if oracle.category_verdict(pose, cat, drop=rule) is True:
+                yield rule, cat, False
+
+
+def done_at(env, scene, pose, target):
+    """Reset at `pose` and call DONE; returns (reward, terminated, truncated, info)."""
+    env.reset(seed=0, options={"scene": scene, "target": target, "start_pose": pose})
+    _, reward, term, trunc, info = env.step(Action.DONE)
+    return reward, term, trunc, info
+
+
+PER_CLASS = 10
+
+
+@pytest.fixture(scope="module")
+def cases(env, oracles):
+    """Up to PER_CLASS cases per (scene, class); only poses the env accepts as starts."""
+    picked = []
+    for scene in SCENES:
+        oracle = oracles[scene]
+        counts = dict.fromkeys(CLASSES, 0)
+        for inst, pose in candidate_poses(oracle):
+            if min(counts.values()) >= PER_CLASS:
+                break
+            for cls, target, expect in classify(oracle, inst, pose):
+                if counts[cls] >= PER_CLASS:
+                    continue
+                try:
+                    env.reset(
+                        seed=0, options={"scene": scene, "target": target, "start_pose": pose}
+                    )
+                except ValueError:
+                    break  # outside the room (e.g. beyond an L-shaped room's walls)
+                counts[cls] += 1
+                picked.append((scene, cls, pose, target, expect))
+    return picked
+
+
+def test_each_rule_decides_some_cases(cases):
+    """The comparison below is only worth something if every rule is exercised."""
+    counts: dict[str, int] = {}
+    for _, cls, *_ in cases:
+        counts[cls] = counts.get(cls, 0) + 1
+    for cls in CLASSES:
+        assert counts.get(cls, 0) >= 2 * PER_CLASS - 5, f"too few {cls!r} cases: {counts}"
+
+
+@pytest.mark.parametrize("cls", CLASSES)
+def test_done_success_matches_independent_visibility(env, cases, cls):
+    """DONE succeeds iff an instance of the target is visible (SPEC §4); reward +5 or -0.001."""
+    wrong = []
+    for scene, c, pose, target, expect in cases:
+        if c != cls:
+            continue
+        reward, term, trunc, info = done_at(env, scene, pose, target)
+        assert term and not trunc
+        if info["success"] != expect:
+            wrong.append((scene, pose, target, expect))
+        want_r = SUCCESS_REWARD if expect else STEP_PENALTY
+        if info["success"] == expect:
+            assert reward == pytest.approx(want_r, abs=1e-12)
+    assert not wrong, f"{cls}: DONE success differs from the spec's visibility at {wrong}"
+
+
+@pytest.mark.parametrize("cls", ["visible", "fov_edge", "range", "fov", "ray"])
+def test_distance_to_success_is_zero_iff_visible(env, cases, cls):
+    """``distance_to_success`` is 0 exactly when the target is visible (SPEC §5)."""
+    for scene, c, pose, target, expect in cases:
+        if c != cls:
+            continue
+        _, info = env.reset(seed=0, options={"scene": scene, "target": target, "start_pose": pose})
+        assert (info["distance_to_success"] == 0.0) == expect, (scene, pose, target)
+        assert info["distance_to_success"] >= 0.0
+
+
+def small_instance(oracle: Oracle, env, scene: str):
+    """An instance whose points all lie within 8 cm of its centre horizontally and >= 0.6 m off
+    eye height, a heading, and free spots 1.40 m and 1.60 m before it along that heading with a
+    clear line of sight from the near one."""
+    for inst, (cat, _, _) in enumerate(oracle.instances):
+        pts = oracle.points(inst)
+        c = pts.mean(axis=0)
+        if np.hypot(*(pts[:, :2] - c[:2]).T).max() > 0.08 or abs(c[2] - EYE) < 0.6:
+            continue
+        others = [i for i, (k, _, _) in enumerate(oracle.instances) if k == cat and i != inst]
+        for k in range(8):
+            a = math.radians(45 * k)
+            spots = []
+            for d in (1.40, 1.60):
+                x, y = round(c[0] - d * math.cos(a), 4), round(c[1] - d * math.sin(a), 4)
+                pitch = min(
+                    (-30, 0, 30, 60),
+                    key=lambda p: abs(p + math.degrees(math.atan2(c[2] - EYE, d))),
+                )
+                spots.append((x, y, 45.0 * k, float(pitch)))
+            ok = all(
+                oracle.clearance(x, y) > RADIUS + 0.02 and oracle.on_floor(x, y)
+                for x, y, *_ in spots
+            )
+            far_from_others = all(
+                np.hypot(*(oracle.points(o)[:, :2] - np.array(s[:2])).T).min() > RANGE + 0.1
+                for o in others
+                for s in spots
+            )
+            if not (ok and far_from_others):
+                continue
+            near = spots[0]
+            clear = all(oracle.ray_hits(np.array([near[0], near[1], EYE]), p, inst) for p in pts)
+            try:
+                for s in spots:
+                    env.reset(seed=0, options={"scene": scene, "target": cat, "start_pose": s})
+            except ValueError:
+                continue
+            if clear:
+                return cat, spots
+    raise AssertionError(f"no small unoccluded instance with free spots in {scene}")
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_target_at_1_4_m_succeeds_and_at_1_6_m_fails(env, oracles, scene):
+    """The same small instance straight ahead: in range at 1.40 m, out at 1.60 m (horizontal
+    distance: its points are within 1.48 m at the near spot, yet over 1.5 m away in 3D, since
+    the object is >= 0.6 m off eye height)."""
+    cat, (near, far) = small_instance(oracles[scene], env, scene)
+    r_near, _, _, info_near = done_at(env, scene, near, cat)
+    assert info_near["success"], (scene, cat, near)
+    assert r_near == SUCCESS_REWARD
+    r_far, term, _, info_far = done_at(env, scene, far, cat)
+    assert term and not info_far["success"], (scene, cat, far)
+    assert r_far == pytest.approx(STEP_PENALTY)
+
+
+def test_done_on_last_allowed_step_counts(oracles, env):
+    """DONE as the step-limit-th action still terminates with success and +5 (SPEC §3)."""
+    scene = SCENES[0]
+    cat, (near, _) = small_instance(oracles[scene], env, scene)
+    limit = 200 if scene.startswith("living_room") else 100
+    x, y, yaw, pitch = near
+    start = (x, y, (yaw - 45.0) % 360, pitch)
+    env.reset(seed=0, options={"scene": scene, "target": cat, "start_pose": start})
+    # (limit - 2) / 2 left-right pairs, then one left: back at `near` after limit - 1 steps.
+    for _ in range((limit - 2) // 2):
+        for a in (Action.ROTATE_LEFT, Action.ROTATE_RIGHT):
+            _, r, term, trunc, info = env.step(a)
+            assert not term and not trunc
+    _, r, term, trunc, info = env.step(Action.ROTATE_LEFT)
+    assert not (term or trunc) and info["episode_length"] == limit - 1
+    assert info["pose"][2] == yaw
+    _, r, term, trunc, info = env.step(Action.DONE)
+    assert info["episode_length"] == limit
+    assert term and info["success"] and r == SUCCESS_REWARD
+    assert not trunc
+
+
+# ----------------------------------------------------------------------------- detections
+
+
+def _split_groups(mask: np.ndarray):
+    """Split a mask's pixels at the widest empty column gap into two groups, if there is one."""
+    cols = np.flatnonzero(mask.any(axis=0))
+    if len(cols) < 2:
+        return None
+    gaps = np.flatnonzero(np.diff(cols) > 1)
+    if len(gaps) != 1:
+        return None
+    cut = cols[gaps[0]] + 1
+    left, right = mask.copy(), mask.copy()
+    left[:, cut:] = False
+    right[:, :cut] = False
+    return left, right
+
+
+def _project(pose, point: np.ndarray, size: int) -> tuple[float, float] | None:
+    """Pixel (col, row) of a world point in the egocentric image (own pinhole, 90 deg FOV)."""
+    x, y, yaw, pitch = pose
+    yw, pt = math.radians(yaw), math.radians(pitch)
+    fwd = np.array([math.cos(pt) * math.cos(yw), math.cos(pt) * math.sin(yw), -math.sin(pt)])
+    right = np.array([math.sin(yw), -math.cos(yw), 0.0])
+    up = np.cross(right, fwd)
+    v = point - np.array([x, y, EYE])
+    z = v @ fwd
+    if z <= 0:
+        return None
+    col, row = (0.5 + 0.5 * (v @ right) / z) * size, (0.5 - 0.5 * (v @ up) / z) * size
+    return (col, row) if 0 <= col < size and 0 <= row < size else None
+
+
+def _bbox(mask: np.ndarray, h: int, w: int):
+    rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+    return (cols[0] / w, rows[0] / h, (cols[-1] + 1) / w, (rows[-1] + 1) / h)
+
+
+def test_detections_pick_the_largest_instance():
+    """The four burners of a stove seen at an angle: nearer ones look larger. The StoveBurner row
+    must be the box and area of the largest one (SPEC §5), found here as the largest connected
+    blob of the category's segmentation, where each blob holds exactly one burner (checked by
+    projecting the burners' points with the test's own pinhole). Every category in view must
+    also have a row whose box lies within its pixels' box, and absent ones a zero row."""
+    from scipy import ndimage
+
+    size, scene, cat = 64, "kitchen_02", "StoveBurner"
+    ci = CATEGORIES.index(cat)
+    e = gymnasium.make(
+        mjnav.ENV_ID,
+        scenes=[scene],
+        observations=("segmentation", "detections"),
+        render_size=size,
+        compute_optimal_length=False,
+    )
+    try:
+        e.reset(seed=0, options={"scene": scene})
+        oracle = Oracle(compiled_model(e))
+        insts = [i for i, (c, _, _) in enumerate(oracle.instances) if c == cat]
+        centre = np.concatenate([oracle.points(i) for i in insts]).mean(axis=0)
+        found = 0
+        for back in (1.0, 1.3, 1.6):
+            for theta in (-30, 0, 30):
+                for k in range(8):
+                    ang = math.radians(45 * k + theta)
+                    x = round(centre[0] - back * math.cos(ang), 3)
+                    y = round(centre[1] - back * math.sin(ang), 3)
+                    if oracle.clearance(x, y) < RADIUS + 0.02 or not oracle.on_floor(x, y):
+                        continue
+                    for pitch in (30.0, 60.0):
+                        pose = (x, y, 45.0 * k, pitch)
+                        try:
+                            obs, _ = e.reset(seed=0, options={"scene": scene, "start_pose": pose})
+                        except ValueError:
+                            continue
+                        seg, det = obs["segmentation"], obs["detections"]
+                        for c in np.unique(seg[seg >= 0]):
+                            m = seg == c
+                            x1, y1, x2, y2 = _bbox(m, size, size)
+                            assert det[c, 0] == 1.0
+                            assert x1 <= det[c, 1] + 1e-6 and det[c, 3] <= x2 + 1e-6
+                            assert y1 <= det[c, 2] + 1e-6 and det[c, 4] <= y2 + 1e-6
+                            assert det[c, 5] * size * size <= m.sum() + 1e-3
+                        absent = [c for c in range(len(CATEGORIES)) if not (seg == c).any()]
+                        assert not det[absent].any()
+                        labels, n = ndimage.label(seg == ci, structure=np.ones((3, 3)))
+                        if n < 2:
+                            continue
+                        # One projected burner centre per blob, every burner in one blob.
+                        owner = []
+                        for i in insts:
+                            q = _project(pose, oracle.points(i).mean(axis=0), size)
+                            owner.append(0 if q is None else labels[int(q[1]), int(q[0])])
+                        if sorted(o for o in owner if o) != list(range(1, n + 1)):
+                            continue
+                        if any(
+                            o == 0 and _project(pose, oracle.points(i).mean(axis=0), size)
+                            for i, o in zip(insts, owner, strict=True)
+                        ):
+                            continue
+                        sizes = np.bincount(labels.ravel())[1:]
+                        order = np.argsort(sizes)[::-1]
+                        if sizes[order[0]] < 1.15 * sizes[order[1]] or sizes[order[1]] < 4:
+                            continue
+                        big = labels == order[0] + 1
+                        assert det[ci, 1:5] == pytest.approx(_bbox(big, size, size), abs=1e-6)
+                        assert det[ci, 5] == pytest.approx(big.sum() / size**2, abs=1e-6)
+                        found += 1
+        assert found >= 2, "no view with burners apart and of different sizes in the frame"
+    finally:
+        e.close()
