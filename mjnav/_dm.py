@@ -10,11 +10,11 @@ GL_HELP = (
 )
 
 try:
-    from dm_control import mjcf
+    from dm_control import _render, mjcf
     from dm_control.mujoco import engine, wrapper
 except ImportError as err:  # dm_control picks its GL backend at import time
     if "EGL" in str(err) or "GL" in str(err):
         raise ImportError(f"{GL_HELP} (cause: {err})") from err
     raise
 
-__all__ = ["GL_HELP", "engine", "mjcf", "wrapper"]
+__all__ = ["GL_HELP", "_render", "engine", "mjcf", "wrapper"]

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import OrderedDict
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -34,6 +36,42 @@ _S = math.sqrt(0.5)
 _MOVES = (Action.MOVE_AHEAD, Action.ROTATE_LEFT, Action.ROTATE_RIGHT)
 
 
+@dataclass
+class _SceneGrid:
+    """The scene-only part of a navmesh: the geodesic grid, its free masks, the start lattice,
+    and the per-category target points and fields (filled on demand)."""
+
+    nx: int
+    ny: int
+    cells: np.ndarray
+    free_strict: np.ndarray
+    free_relaxed: np.ndarray
+    reachable: np.ndarray | None = None
+    fields: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
+    points: dict[int, np.ndarray] = field(default_factory=dict)
+
+    @classmethod
+    def of(cls, sim: Simulator, resolution: float) -> _SceneGrid:
+        w, d = sim.scene.layout.size
+        nx, ny = math.ceil(w / resolution), math.ceil(d / resolution)
+        xs = (np.arange(nx) + 0.5) * resolution
+        ys = (np.arange(ny) + 0.5) * resolution
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
+        clearance = geometry.clearance(cells, sim.obstacles)
+        inside = np.array([sim.scene.layout.inside(x, y) for x, y in cells])
+        # Strict: the disc fits at the cell centre. Relaxed: the disc fits somewhere in the cell,
+        # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
+        free_strict = (inside & (clearance >= AGENT_RADIUS)).reshape(nx, ny)
+        free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * _S)).reshape(nx, ny)
+        return cls(nx, ny, cells, free_strict, free_relaxed)
+
+
+#: Scene grids per (scene recipe, resolution), shared by the navmeshes of this process.
+_GRIDS: OrderedDict[tuple, _SceneGrid] = OrderedDict()
+_GRID_CACHE_SIZE = 128
+
+
 class NavMesh:
     """Everything about moving around one scene that does not depend on the episode.
 
@@ -45,34 +83,34 @@ class NavMesh:
     def __init__(self, sim: Simulator, *, resolution: float = 0.1):
         self.sim = sim
         self.res = resolution
-        self._reachable: np.ndarray | None = None
-        self._fields: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        # Pose-keyed memos: they grow with the episodes, so they live and die with this navmesh.
         self._visible_cache: dict[tuple, bool] = {}
-        self._points: dict[int, np.ndarray] = {}
         self._move_cache: dict[tuple, bool] = {}
         self._geodesic_cache: dict[tuple, float] = {}
-        w, d = sim.scene.layout.size
-        self.nx, self.ny = math.ceil(w / resolution), math.ceil(d / resolution)
-        xs = (np.arange(self.nx) + 0.5) * resolution
-        ys = (np.arange(self.ny) + 0.5) * resolution
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        self.cells = np.stack([gx.ravel(), gy.ravel()], axis=1)
-        clearance = geometry.clearance(self.cells, sim.obstacles)
-        inside = np.array([sim.scene.layout.inside(x, y) for x, y in self.cells])
-        # Strict: the disc fits at the cell centre. Relaxed: the disc fits somewhere in the cell,
-        # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
-        self.free_strict = (inside & (clearance >= AGENT_RADIUS)).reshape(self.nx, self.ny)
-        self.free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * _S)).reshape(
-            self.nx, self.ny
-        )
+        # What depends on the scene alone (grids, start lattice, fields: about 1 MB) is shared by
+        # every navmesh of the same scene recipe in this process, so a scene met again is cheap.
+        key = None if sim.scene.key is None else (sim.scene.key, resolution)
+        grid = _GRIDS.get(key) if key is not None else None
+        if grid is None:
+            grid = _SceneGrid.of(sim, resolution)
+            if key is not None:
+                _GRIDS[key] = grid
+                while len(_GRIDS) > _GRID_CACHE_SIZE:
+                    _GRIDS.popitem(last=False)
+        else:
+            _GRIDS.move_to_end(key)
+        self._grid = grid
+        self.nx, self.ny, self.cells = grid.nx, grid.ny, grid.cells
+        self.free_strict, self.free_relaxed = grid.free_strict, grid.free_relaxed
+        self._fields, self._points = grid.fields, grid.points
 
     # ------------------------------------------------------------------------- the start lattice
 
     def reachable_points(self) -> np.ndarray:
         """Free 0.25 m lattice points in the largest region connected by MOVE_AHEAD, as (N, 2)."""
-        if self._reachable is None:
-            self._reachable = self._largest_component()
-        return self._reachable
+        if self._grid.reachable is None:
+            self._grid.reachable = self._largest_component()
+        return self._grid.reachable
 
     def _largest_component(self) -> np.ndarray:
         sim = self.sim

@@ -52,13 +52,23 @@ class SceneObject:
 
 @dataclass(frozen=True, kw_only=True, eq=False)
 class Scene:
-    """A built scene: its layout, the MJCF model and the target instances in it."""
+    """A built scene: its layout, the target instances in it and (on first use) its MJCF model.
+
+    ``key`` names the scene's deterministic recipe (``(name, attempt)`` for ``build``) so that a
+    compiled model can be cached per process; ``None`` for a scene built from a custom layout.
+    """
 
     name: str
     kind: str
     layout: Layout
-    mjcf: mjcf.RootElement
     objects: tuple[SceneObject, ...]
+    key: tuple[str, int | None] | None = None
+
+    @functools.cached_property
+    def mjcf(self) -> mjcf.RootElement:
+        """The MJCF model (composing it is most of a scene's build time, so it is made lazily:
+        a simulator whose compiled model is cached never needs it)."""
+        return _compose(self.layout)
 
     @property
     def targets(self) -> list[str]:
@@ -256,17 +266,25 @@ def _settings(root: mjcf.RootElement, render_size: int) -> None:
     root.visual.map.znear = 0.01
 
 
-def build_from_layout(layout: Layout, *, render_size: int = 1024) -> Scene:
-    """MJCF for a planned layout (the seam used by tests and by ``build``)."""
+def _compose(layout: Layout, render_size: int = 1024) -> mjcf.RootElement:
+    """The MJCF of a planned layout: settings, structure, cameras and one attachment per
+    placement."""
     root = mjcf.RootElement(model=layout.name)
     _settings(root, render_size)
     _structure(root, layout)
     _cameras(root, layout)
-    objects = []
     for p in layout.placements:
         frame = root.worldbody.attach(_instance(p))
         frame.pos = list(p.pos)
         frame.quat = _yaw_quat(p.yaw)
+    return root
+
+
+def build_from_layout(layout: Layout, *, key: tuple[str, int | None] | None = None) -> Scene:
+    """The scene of a planned layout (the seam used by tests and by ``build``); its MJCF is
+    composed on first use of ``Scene.mjcf``."""
+    objects = []
+    for p in layout.placements:
         if p.category is not None:
             x0, y0, x1, y1 = p.footprint()
             objects.append(
@@ -278,9 +296,7 @@ def build_from_layout(layout: Layout, *, render_size: int = 1024) -> Scene:
                     aabb_max=(x1, y1, p.top()),
                 )
             )
-    return Scene(
-        name=layout.name, kind=layout.kind, layout=layout, mjcf=root, objects=tuple(objects)
-    )
+    return Scene(name=layout.name, kind=layout.kind, layout=layout, objects=tuple(objects), key=key)
 
 
 def build(name: str, *, attempt: int | None = None) -> Scene:
@@ -289,4 +305,4 @@ def build(name: str, *, attempt: int | None = None) -> Scene:
     Raises:
         ValueError: if the name is not one of ``mjnav.catalog.scene_names()``.
     """
-    return build_from_layout(plan(name, attempt))
+    return build_from_layout(plan(name, attempt), key=(name, attempt))

@@ -9,13 +9,15 @@ visibility is one batch of ``mj_multiRay`` calls from the camera. The camera pos
 from __future__ import annotations
 
 import contextlib
+import copy
 import math
 import os
+from collections import OrderedDict
 
 import mujoco
 import numpy as np
 
-from mjnav._dm import GL_HELP, engine, mjcf, wrapper
+from mjnav._dm import GL_HELP, _render, engine, mjcf, wrapper
 from mjnav.catalog import CATEGORY_INDEX
 from mjnav.geometry import camera_frame, camera_xmat, segment_box_distance
 from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, GRID, VISIBILITY_DISTANCE, Pose
@@ -38,6 +40,39 @@ _FORK_HELP = (
 )
 #: Process that made this module's first GL context (inherited by fork(), so a child can tell).
 _GL_PID: int | None = None
+#: The process's one OpenGL context, shared by every simulator. A new EGL context costs about
+#: 200 ms on llvmpipe at its first frame (its shaders are compiled again); with one context a
+#: scene's first frame costs only its ``MjrContext`` (about 20 ms).
+_SHARED_GL: _render.Renderer | None = None
+#: Compiled models per scene recipe (``Scene.key``), so that a scene met again in this process
+#: skips composing and compiling its MJCF (about 200 ms); about 0.1 MB each.
+_MODELS: OrderedDict[tuple, mujoco.MjModel] = OrderedDict()
+_MODEL_CACHE_SIZE = 256
+
+
+def _compiled_physics(scene: Scene) -> engine.Physics:
+    """A fresh Physics of `scene`, compiled once per recipe and process, then copied."""
+    model = _MODELS.get(scene.key) if scene.key is not None else None
+    if model is None:
+        physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
+        model = copy.copy(physics.model.ptr)
+        physics.free()
+        if scene.key is not None:
+            _MODELS[scene.key] = model
+            while len(_MODELS) > _MODEL_CACHE_SIZE:
+                _MODELS.popitem(last=False)
+    else:
+        _MODELS.move_to_end(scene.key)
+    return engine.Physics.from_model(wrapper.MjModel(copy.copy(model)))
+
+
+def _shared_gl() -> _render.Renderer:
+    """The process's shared GL context (made on first use; dm_control frees it at exit)."""
+    global _SHARED_GL
+    if _SHARED_GL is None or _SHARED_GL.terminated:
+        _SHARED_GL = _render.Renderer(max_width=64, max_height=64)  # renders go to FBOs
+        _SHARED_GL.increment_refcount()  # held by this module: closing a scene never frees it
+    return _SHARED_GL
 
 
 class RenderingUnavailableError(RuntimeError):
@@ -55,7 +90,7 @@ class Simulator:
     def __init__(self, scene: Scene, *, size: int = 224):
         self.scene = scene
         self.size = size
-        self.physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
+        self.physics = _compiled_physics(scene)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         # The offscreen buffer must hold the largest image asked for (GL contexts are made later).
         vis = self.model.vis.global_
@@ -233,6 +268,12 @@ class Simulator:
                 raise RenderingUnavailableError(_FORK_HELP)
             cam_id = self._ego_id if which == "ego" else self._map_id
             try:
+                if self.physics._contexts is None:
+                    # dm_control would make a new GL context per Physics: give it the shared one.
+                    gl = _shared_gl()
+                    self.physics._contexts = engine.Contexts(
+                        gl=gl, mujoco=wrapper.MjrContext(self.physics.model, gl)
+                    )
                 cam = engine.Camera(self.physics, size, size, camera_id=cam_id)
             except Exception as err:  # dm_control raises several types when EGL is missing
                 raise RenderingUnavailableError(f"{GL_HELP} (cause: {err!r})") from err
@@ -343,6 +384,11 @@ class Simulator:
             cam._scene.free()
         self._cameras.clear()
         if self.physics is not None:
+            contexts = self.physics._contexts
+            if contexts is not None:
+                # Free this scene's MjrContext only; the shared GL context stays for the others.
+                contexts.mujoco.free()
+                self.physics._contexts = None
             self.physics.free()
             self.physics = None
 
