@@ -258,7 +258,10 @@ def _settings(root: mjcf.RootElement, render_size: int) -> None:
     root.option.flag.contact = "disable"
     root.option.flag.gravity = "disable"
     q = root.visual.quality
-    q.shadowsize, q.offsamples, q.numslices, q.numstacks, q.numquads = 0, 0, 12, 6, 1
+    # No shadows, no MSAA, coarse tessellation: each costs up to several x on a CPU rasteriser
+    # (SPEC §1). Stacks 2 instead of 6 make a 64 px frame of kitchen_01 ~30% cheaper (its 41
+    # cylinders were half the frame) and change 0.03% of its pixels (docs/performance.md).
+    q.shadowsize, q.offsamples, q.numslices, q.numstacks, q.numquads = 0, 0, 12, 2, 1
     g = root.visual.get_children("global")
     g.offwidth, g.offheight = render_size, render_size
     hl = root.visual.headlight

@@ -56,3 +56,40 @@ def test_render_returns_fresh_arrays():
             assert not np.shares_memory(a[key], b[key]), key
     finally:
         sim.close()
+
+
+def test_scene_met_again_reuses_compiled_model_and_gl_context():
+    """A second simulator of the same scene neither composes MJCF nor makes a GL context, and
+    renders what the first one did; closing one leaves the other working."""
+    first = Simulator(build("bathroom_07"), size=24)
+    pose = Pose(1.0, 1.0, 90.0, 30.0)
+    first.set_pose(pose)
+    ref = first.render(rgb=True, depth=True, segmentation=True)
+    again_scene = build("bathroom_07")
+    again = Simulator(again_scene, size=24)
+    try:
+        assert "mjcf" not in again_scene.__dict__, "the cached model should spare the MJCF"
+        assert again.model.ngeom == first.model.ngeom
+        again.set_pose(pose)
+        out = again.render(rgb=True, depth=True, segmentation=True)
+        assert again.physics.contexts.gl is first.physics.contexts.gl
+        first.close()
+        for key in ("rgb", "depth", "instance"):
+            np.testing.assert_array_equal(out[key], ref[key])
+        after = again.render(rgb=True)["rgb"]
+        np.testing.assert_array_equal(after, ref["rgb"])
+    finally:
+        first.close()
+        again.close()
+
+
+def test_navmesh_of_a_scene_met_again_shares_its_grid():
+    """Grids, the start lattice and fields are computed once per scene and process."""
+    a = NavMesh(Simulator(build("bathroom_07"), size=16))
+    pts = a.reachable_points()
+    field = a.fields(a.sim.instance_category[0])
+    b = NavMesh(Simulator(build("bathroom_07"), size=16))
+    assert b.reachable_points() is pts
+    assert b.fields(a.sim.instance_category[0]) is field
+    a.sim.close()
+    b.sim.close()
