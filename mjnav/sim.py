@@ -66,6 +66,23 @@ def _compiled_physics(scene: Scene) -> engine.Physics:
     return engine.Physics.from_model(wrapper.MjModel(copy.copy(model)))
 
 
+def _contexts_for(physics: engine.Physics) -> engine.Contexts:
+    """dm_control's rendering contexts for `physics`, on the process's shared GL context.
+
+    dm_control would make a new GL context per Physics. If the shared one has become unusable
+    (e.g. a ``mujoco.Renderer`` elsewhere in the process terminated the EGL display when it
+    closed), a new shared context is made once and the scene tried again.
+    """
+    global _SHARED_GL
+    try:
+        gl = _shared_gl()
+        return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
+    except Exception:
+        _SHARED_GL = None  # left to dm_control's own clean-up at exit
+        gl = _shared_gl()
+        return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
+
+
 def _shared_gl() -> _render.Renderer:
     """The process's shared GL context (made on first use; dm_control frees it at exit)."""
     global _SHARED_GL
@@ -269,11 +286,7 @@ class Simulator:
             cam_id = self._ego_id if which == "ego" else self._map_id
             try:
                 if self.physics._contexts is None:
-                    # dm_control would make a new GL context per Physics: give it the shared one.
-                    gl = _shared_gl()
-                    self.physics._contexts = engine.Contexts(
-                        gl=gl, mujoco=wrapper.MjrContext(self.physics.model, gl)
-                    )
+                    self.physics._contexts = _contexts_for(self.physics)
                 cam = engine.Camera(self.physics, size, size, camera_id=cam_id)
             except Exception as err:  # dm_control raises several types when EGL is missing
                 raise RenderingUnavailableError(f"{GL_HELP} (cause: {err!r})") from err
@@ -328,6 +341,9 @@ class Simulator:
             self._depth_buffer = np.empty((size, size), dtype=np.float32)
         rect, scn = mujoco.MjrRect(0, 0, size, size), cam.scene.ptr
         con = self.physics.contexts.mujoco.ptr
+        # Every scene's MjrContext has its own offscreen framebuffer on the one shared GL
+        # context: bind this scene's, whichever scene drew last.
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, con)
         if colour:
             mujoco.mjr_render(rect, scn, con)
             depth_buffer = self._depth_buffer if depth else None
@@ -369,7 +385,16 @@ class Simulator:
         self.data.mocap_quat[self._agent_mocap] = [math.cos(half), 0.0, 0.0, math.sin(half)]
         mujoco.mj_kinematics(self.model, self.data)
         self.set_pose(self.pose)  # mj_kinematics recomputed the ego camera from the model
-        return self._camera("map", size).render(scene_option=self._map_option).copy()
+        cam = self._camera("map", size)
+        self.bind_framebuffer()
+        return cam.render(scene_option=self._map_option).copy()
+
+    def bind_framebuffer(self) -> None:
+        """Make this scene's offscreen framebuffer the shared GL context's target, so that a
+        dm_control ``Camera.render`` of this scene draws here (``render`` does it itself)."""
+        ctx = self.physics.contexts
+        with ctx.gl.make_current() as gl:
+            gl.call(mujoco.mjr_setBuffer, mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
 
     def map_pixel(self, x: float, y: float, size: int = 512) -> tuple[float, float]:
         """Pixel (column, row) of a floor point in ``render_map(size=size)``."""

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
+import gymnasium as gym
 import mujoco
 import numpy as np
 import pytest
 
+from mjnav import ENV_ID
 from mjnav.navigation import NavMesh
 from mjnav.rules import Pose
 from mjnav.scenes import build
@@ -28,6 +33,7 @@ def test_one_pass_render_equals_dm_control_camera(name):
             sim.set_pose(Pose(float(x), float(y), yaw, pitch))
             fast = sim.render(rgb=True, depth=True, segmentation=True)
             # dm_control returns views of its buffers: copy before the next pass overwrites them.
+            sim.bind_framebuffer()
             rgb = cam.render(scene_option=sim._ego_option).copy()
             depth = cam.render(depth=True, scene_option=sim._ego_option).astype(np.float32)
             seg = cam.render(segmentation=True, scene_option=sim._ego_option)
@@ -93,3 +99,53 @@ def test_navmesh_of_a_scene_met_again_shares_its_grid():
     assert b.fields(a.sim.instance_category[0]) is field
     a.sim.close()
     b.sim.close()
+
+
+def test_envs_sharing_a_process_each_see_their_own_frames():
+    """All scenes draw on one GL context: two envs stepped in lockstep each return the frames
+    that the same env returns alone (not the other scene's, nor the previous frame)."""
+    kw = {"scenes": "kitchen_01", "render_size": 32, "compute_optimal_length": False}
+    kw["observations"] = ("rgb", "detections")
+    actions = [1, 0, 4, 2, 0, 3, 1, 1, 0, 2]
+
+    def frames(env: gym.Env, out: list) -> None:
+        out.append(env.step(actions[len(out)])[0])
+
+    solo = gym.make(ENV_ID, **kw)
+    solo.reset(seed=3)
+    alone: list = []
+    for _ in actions:
+        frames(solo, alone)
+    solo.close()
+    a, b = gym.make(ENV_ID, **kw), gym.make(ENV_ID, **{**kw, "scenes": "bathroom_07"})
+    a.reset(seed=3)
+    b.reset(seed=3)
+    got_a: list = []
+    got_b: list = []
+    for _ in actions:
+        frames(a, got_a)
+        frames(b, got_b)
+        b.unwrapped.world.sim.render_map(size=64)  # the map camera draws between them too
+    for x, y in zip(alone, got_a, strict=True):
+        np.testing.assert_array_equal(x["rgb"], y["rgb"])
+        np.testing.assert_array_equal(x["detections"], y["detections"])
+    assert not all(np.array_equal(x["rgb"], y["rgb"]) for x, y in zip(got_a, got_b, strict=True))
+    a.close()
+    b.close()
+
+
+def test_new_scene_renders_after_a_mujoco_renderer_closed():
+    """A ``mujoco.Renderer`` that closes terminates the process's EGL display; the next scene
+    gets a fresh shared context instead of failing (in a subprocess: it leaves EGL broken)."""
+    code = (
+        "import gymnasium as gym, mujoco, numpy as np, mjnav\n"
+        "a = gym.make(mjnav.ENV_ID, scenes='bathroom_07', render_size=16); a.reset(seed=0)\n"
+        "m = a.unwrapped.world.sim.model\n"
+        "r = mujoco.Renderer(m, 16, 16); r.update_scene(mujoco.MjData(m)); r.render(); r.close()\n"
+        "b = gym.make(mjnav.ENV_ID, scenes='kitchen_01', render_size=16)\n"
+        "obs, _ = b.reset(seed=0)\n"
+        "assert obs['rgb'].std() > 0, 'blank frame'\n"
+        "print('rendered')\n"
+    )
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert "rendered" in run.stdout, run.stderr[-2000:]
