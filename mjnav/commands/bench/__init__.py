@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 from mjnav.commands.bench.report import format_table, run_bench
-from mjnav.commands.bench.spec import TARGETS, BenchSpec, action_sequence
+from mjnav.commands.bench.spec import TARGETS, BenchSpec, action_sequence, loop_scenes
 from mjnav.commands.bench.workers import WORKERS
 
 __all__ = [
@@ -33,13 +33,40 @@ def build_parser(prog: str = "mjnav bench") -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(
         prog=prog,
         description="Measure env steps/s against raw MuJoCo rendering, the observation cache, "
-        "vector envs and Miniworld, on this machine, in one run.",
+        "vector envs and Miniworld, the loop a user writes (random actions, resets and scene "
+        "switches over a split), reset and scene-switch times and the training observations at "
+        "--train-size, on this machine, in one run; check the targets of issue 11.",
     )
     ap.add_argument("--size", type=int, default=d.size, help="image side in pixels")
     ap.add_argument("--steps", type=int, default=d.steps, help="steps per measurement and repeat")
     ap.add_argument("--repeats", type=int, default=d.repeats, help="repeats (figures are medians)")
     ap.add_argument("--scene", default=d.scene, help="mjnav scene to measure")
     ap.add_argument("--seed", type=int, default=d.seed, help="seed of the action sequence")
+    ap.add_argument(
+        "--loop-steps",
+        type=int,
+        default=d.loop_steps,
+        help="steps of the user loop (seeded random actions that do not end an episode, resets "
+        "and scene switches timed) at --size and at --train-size; 0 skips it",
+    )
+    ap.add_argument(
+        "--loop-scenes",
+        default=d.loop_scenes,
+        help="what the user loop and the scene switches draw from: a split, a scene, or scene "
+        "names separated by commas",
+    )
+    ap.add_argument(
+        "--train-size",
+        type=int,
+        default=d.train_size,
+        help="image side of the training figures (loop64_sps, train_obs64_sps)",
+    )
+    ap.add_argument(
+        "--switches",
+        type=int,
+        default=d.switches,
+        help="scene switches timed (switch_ms is their median); 0 skips them",
+    )
     ap.add_argument("--json", metavar="OUT", help="also write the report as JSON to OUT")
     ap.add_argument("--no-miniworld", action="store_true", help="skip the Miniworld peer")
     ap.add_argument("--no-profile", action="store_true", help="skip the step profile")
@@ -66,10 +93,15 @@ def main(argv: list[str] | None = None, prog: str = "mjnav bench") -> int:
             seed=args.seed,
             miniworld=not args.no_miniworld,
             profile=not args.no_profile,
+            loop_steps=args.loop_steps,
+            loop_scenes=args.loop_scenes,
+            train_size=args.train_size,
+            switches=args.switches,
         )
         from mjnav.catalog import resolve_scenes
 
         resolve_scenes(spec.scene)
+        resolve_scenes(loop_scenes(spec))
     except ValueError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         return 2

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import statistics
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -9,17 +10,22 @@ from typing import Any
 
 import numpy as np
 
-from mjnav.commands.bench.spec import BenchSpec
+from mjnav.commands.bench.spec import N_ACTIONS, BenchSpec
 
 
 def env_kwargs(
-    spec: BenchSpec, observations: tuple[str, ...], *, cache: int = 0, optimal: bool = False
+    spec: BenchSpec,
+    observations: tuple[str, ...],
+    *,
+    cache: int = 0,
+    optimal: bool = False,
+    size: int | None = None,
 ) -> dict[str, Any]:
-    """The ``gymnasium.make`` keywords of an env measured under `spec`."""
+    """The ``gymnasium.make`` keywords of an env measured under `spec` (`size` overrides its)."""
     return {
         "scenes": spec.scene,
         "observations": observations,
-        "render_size": spec.size,
+        "render_size": spec.size if size is None else size,
         "compute_optimal_length": optimal,
         "obs_cache_size": cache,
     }
@@ -67,6 +73,55 @@ def run_env(env: Any, actions: Sequence[int], seed: int, *, cpu: bool = False) -
             _, info = env.reset()
             visits.append((False, _pose_key(env, info)))
     return Run(seconds, cpu_seconds if cpu else None, poses, visits)
+
+
+def run_loop(env: Any, steps: int, seed: int) -> dict[str, Any]:
+    """The loop a user writes, all of it timed: seeded random actions, reset at episode ends.
+
+    Actions come from ``numpy.random.default_rng(seed)`` over the five that do not end the
+    episode (as everywhere in the bench), so episodes run to their step limit and then
+    ``env.reset()`` draws the next scene and start. Returns the steps/s over the whole loop
+    (steps, resets and the action draws) and where its time went.
+    """
+    clock = time.perf_counter
+    rng = np.random.default_rng(seed)
+    step_s = 0.0
+    same: list[float] = []  # reset times, next episode in the same scene
+    other: list[float] = []  # reset times, next episode in another scene
+    t_start = clock()
+    _, info = env.reset(seed=seed)
+    first_reset_s = clock() - t_start
+    scene, visited = info["scene"], {info["scene"]}
+    for _ in range(steps):
+        a = int(rng.integers(N_ACTIONS))
+        t0 = clock()
+        _, _, terminated, truncated, info = env.step(a)
+        step_s += clock() - t0
+        if terminated or truncated:
+            t0 = clock()
+            _, info = env.reset()
+            (same if info["scene"] == scene else other).append(clock() - t0)
+            scene = info["scene"]
+            visited.add(scene)
+    seconds = clock() - t_start
+    resets = len(same) + len(other)
+    reset_s = first_reset_s + sum(same) + sum(other)
+    return {
+        "sps": steps / seconds,
+        "seconds": seconds,
+        "steps": steps,
+        "episodes": resets + 1,
+        "mean_episode_steps": steps / (resets + 1),
+        "resets_to_another_scene": len(other),
+        "scenes_visited": len(visited),
+        "step_s": step_s,
+        "reset_s": reset_s,
+        "other_s": seconds - step_s - reset_s,  # action draws, the loop itself
+        "step_ms": 1e3 * step_s / steps,
+        "reset_ms_per_step": 1e3 * reset_s / steps,
+        "reset_same_scene_ms": 1e3 * statistics.median(same) if same else None,
+        "reset_another_scene_ms": 1e3 * statistics.median(other) if other else None,
+    }
 
 
 def count_hits(visits: Sequence[tuple[bool, tuple]], seen: set) -> tuple[int, int]:
@@ -172,6 +227,7 @@ def _profile_rows(stats: Any, seconds: float, steps: int) -> list[dict[str, Any]
     sim_render = cum("render", "mjnav/sim.py")
     update, draw, read = (builtin(f) for f in ("mjv_updateScene", "mjr_render", "mjr_readPixels"))
     gl = update + draw + read
+    around_gl = sim_render - max(camera, gl)
     dets = cum("detections", "mjnav/observations.py")
     dts = cum("distance_to_success", "mjnav/navigation.py")
     rays = cum("visible_instances", "mjnav/sim.py")
@@ -185,8 +241,9 @@ def _profile_rows(stats: Any, seconds: float, steps: int) -> list[dict[str, Any]
         ("    render: mjv_updateScene", update),
         ("    render: mjr_render", draw),
         ("    render: mjr_readPixels (waits for the rasteriser)", read),
-        ("    render: dm_control Camera.render around GL (flip, seg decode)", camera - gl),
-        ("    render: mjnav sim.render around Camera (copy, instance map)", sim_render - camera),
+        # Zero where sim.render draws without dm_control's Camera.render.
+        ("    render: dm_control Camera.render around GL (flip, seg decode)", max(camera - gl, 0)),
+        ("    render: mjnav sim.render around GL (copy, decode, instance map)", around_gl),
         ("    detections from segmentation", dets),
         ("  info (_info)", info),
         ("    distance_to_success (incl. visibility)", dts),

@@ -61,7 +61,7 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
 
     import mjnav
 
-    timeout = 300 + 0.5 * spec.steps * spec.repeats
+    timeout = 300 + 0.5 * spec.steps * spec.repeats + 0.2 * spec.loop_steps
     report: dict[str, Any] = {
         **asdict(spec),
         "cpu_count": os.cpu_count(),
@@ -72,10 +72,12 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
         "phases": {},
         "samples": {},
     }
-    groups = ["main", "vec", "rss"]
+    # The loop right before Miniworld: their ratio is a target, so they share the load best.
+    groups = ["main", "loop"]
     mw_installed = importlib.util.find_spec("miniworld") is not None
     if spec.miniworld and mw_installed:
         groups.append("miniworld")
+    groups += ["vec", "rss"]
     for name in groups:
         log(f"  measuring: {name} ...")
         meter = _LoadMeter()
@@ -104,6 +106,11 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
     report["vec2_over_vec1"] = ratio(report["vec2_sps"], report["vec1_sps"])
     report["env_over_miniworld_oneroom"] = ratio(env_sps, report["miniworld_oneroom_sps"])
     report["env_over_miniworld_maze"] = ratio(env_sps, report["miniworld_maze_sps"])
+    report["detections_time_over_rgb"] = ratio(env_sps, report["env_detections_sps"])
+    report["loop_over_miniworld_oneroom"] = ratio(
+        report["loop_sps"], report["miniworld_oneroom_sps"]
+    )
+    report["loop_over_miniworld_maze"] = ratio(report["loop_sps"], report["miniworld_maze_sps"])
     # What the CPU left free allows a vector env, ignoring its IPC: one env keeps `busy` cores
     # busy (llvmpipe threads included); n workers cannot use more than the free cores.
     cpu_ms, vec_phase = report.get("env_rgb_cpu_ms"), report["phases"].get("vec", {})
@@ -113,15 +120,20 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
         report["env_rgb_cores_busy"] = busy
         report["free_cores_during_vec"] = free
         report["vec2_ceiling_over_env"] = min(2 * busy, free) / busy
-    report["targets"] = {}
+    report["targets"] = check_targets(report)
+    return report
+
+
+def check_targets(report: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """Each of ``TARGETS`` against the report's figure: met is None where the figure is missing."""
+    out = {}
     for key, what, op, threshold in TARGETS:
         value = report.get(key)
         met = None
         if value is not None:
             met = {">=": value >= threshold, "<=": value <= threshold, "<": value < threshold}[op]
-        report["targets"][key] = {"what": what, "value": value, "target": f"{op} {threshold:g}"}
-        report["targets"][key]["met"] = met
-    return report
+        out[key] = {"what": what, "value": value, "target": f"{op} {threshold:g}", "met": met}
+    return out
 
 
 def _fmt(value: float | None, digits: int = 1) -> str:
@@ -132,14 +144,30 @@ def format_table(report: dict[str, Any]) -> str:
     """The report as a plain-text table (what ``mjnav bench`` prints)."""
     env = report["env_rgb_sps"]
     t = report["targets"]
+    size, small = report["size"], report.get("train_size", 64)
+    split = report.get("loop_scenes") or "?"
+    if "," in split:
+        split = f"{len(split.split(','))} scenes"
 
-    def mark(key: str) -> str:
+    def target(key: str, unit: str = "") -> tuple[str, str]:
+        """The target's text and its ok/MISS mark ('' where the key has no target)."""
+        if key not in t:
+            return "", ""
+        op, threshold = t[key]["target"].split()
         met = t[key]["met"]
-        return "" if met is None else ("ok" if met else "MISS")
+        return f"{op} {float(threshold):,g}{unit}", "" if met is None else ("ok" if met else "MISS")
 
-    def row(name: str, sps: float | None, ratio: str = "", target: str = "", flag: str = ""):
+    def row(
+        name: str, sps: float | None, ratio: str = "", key: str = "", unit: str = "", note: str = ""
+    ) -> str:
         ms = None if not sps else 1e3 / sps
-        return f"{name:<34} {_fmt(sps):>10} {_fmt(ms, 3):>9}  {ratio:<22} {target:<14} {flag}"
+        goal, flag = target(key, unit) if key else (note, "")
+        return (
+            f"{name:<42} {_fmt(sps):>10} {_fmt(ms, 3):>9}  {ratio:<22} {goal:<16} {flag}".rstrip()
+        )
+
+    def ms_row(name: str, ms: float | None, key: str = "", note: str = "") -> str:
+        return row(name, None if not ms else 1e3 / ms, note, key, " ms")
 
     def x(a: float | None, what: str) -> str:
         return "" if a is None else f"{a:.2f} x {what}"
@@ -147,73 +175,109 @@ def format_table(report: dict[str, Any]) -> str:
     phases = report["phases"]
     other = [p["other_cores"] for p in phases.values() if p.get("other_cores") is not None]
     lines = [
-        f"mjnav bench: {report['scene']}, {report['size']}x{report['size']}, "
+        f"mjnav bench: {report['scene']}, {size}x{size}, "
         f"{report['steps']} steps x {report['repeats']} repeats (median), "
         f"{report['cpu_count']} CPUs, GL: {report.get('gl_renderer') or '?'}",
         f"load average {report['load_avg_start']} -> {report['load_avg_end']}; other processes "
         f"busy on {_fmt(min(other), 2) if other else '?'}-{_fmt(max(other), 2) if other else '?'}"
         " cores while measuring",
         "",
-        f"{'measurement':<34} {'per s':>10} {'ms':>9}  {'ratio':<22} {'target':<14}",
+        f"{'measurement':<42} {'per s':>10} {'ms':>9}  {'ratio':<22} {'target':<16}",
         row("raw mujoco.Renderer, rgb", report["raw_fps"]),
         row("raw mujoco.Renderer, segmentation", report["raw_seg_fps"]),
         row(
             "env rgb",
             env,
             x(report["step_time_over_raw"], "raw time"),
-            "<= 1.25 x raw",
-            mark("step_time_over_raw"),
+            "step_time_over_raw",
+            " x raw",
         ),
         row(
             "env rgb + detections",
             report["env_detections_sps"],
-            x(report["detections_over_rgb"], "rgb"),
+            x(report["detections_time_over_rgb"], "rgb time"),
+            "detections_time_over_rgb",
+            " x rgb",
+        ),
+        row("env rgb, obs cache warm (hits)", report["cached_sps"], "", "cached_sps", "/s"),
+        row("env rgb, obs cache first pass", report["cached_cold_sps"]),
+        row(f"env rgb, {small} px", report.get("env_rgb64_sps")),
+        row(
+            f"env rgb + target + detections, {small} px",
+            report.get("train_obs64_sps"),
+            x(ratio(report.get("env_rgb64_sps"), report.get("train_obs64_sps")), "rgb time"),
+            "train_obs64_sps",
+            "/s",
         ),
         row(
-            "env rgb, obs cache warm (hits)",
-            report["cached_sps"],
-            "",
-            ">= 10,000/s",
-            mark("cached_sps"),
+            f"user loop, {split}, {size} px (resets in)",
+            report.get("loop_sps"),
+            x(report.get("loop_over_miniworld_oneroom"), "OneRoom"),
+            "loop_over_miniworld_oneroom",
+            " x OneRoom",
         ),
-        row("env rgb, obs cache first pass", report["cached_cold_sps"]),
+        row(
+            "  the same loop against Miniworld Maze",
+            None,
+            x(report.get("loop_over_miniworld_maze"), "Maze"),
+            "loop_over_miniworld_maze",
+            " x Maze",
+        ),
+        row(
+            f"user loop, {split}, {small} px (resets in)",
+            report.get("loop64_sps"),
+        ),
+        ms_row("reset in a compiled scene (median)", report["reset_ms"], "reset_ms"),
+        ms_row(
+            "reset building a scene not cached (median)",
+            report.get("switch_ms"),
+            "switch_ms",
+            f"first build {_fmt(report.get('switch_cold_ms'))} ms",
+        ),
         row(
             "make_vec async x2 (total)",
             report["vec2_sps"],
             x(report["vec2_over_env"], "env"),
-            ">= 1.7 x env",
-            mark("vec2_over_env"),
         ),
         row("make_vec async x1", report["vec1_sps"], x(ratio(report["vec1_sps"], env), "env")),
         row(
             "  (x2 ceiling from free CPU)",
             None,
             x(report.get("vec2_ceiling_over_env"), "env"),
-            f"{_fmt(report.get('free_cores_during_vec'), 2)} cores free",
+            note=f"{_fmt(report.get('free_cores_during_vec'), 2)} cores free",
         ),
         row(
             "Miniworld OneRoom",
             report["miniworld_oneroom_sps"],
             x(report["env_over_miniworld_oneroom"], "(env/mw)"),
-            ">= 1.0 env/mw",
-            mark("env_over_miniworld_oneroom"),
         ),
         row(
             "Miniworld Maze",
             report["miniworld_maze_sps"],
             x(report["env_over_miniworld_maze"], "(env/mw)"),
-            ">= 1.5 env/mw",
-            mark("env_over_miniworld_maze"),
         ),
         "",
         f"env rgb step: {_fmt(report.get('env_rgb_cpu_ms'), 3)} ms of CPU (all threads) per "
         f"step, i.e. {_fmt(report.get('env_rgb_cores_busy'), 2)} cores busy while stepping",
+    ]
+    for key in ("loop", "loop64"):
+        loop = report.get(key)
+        if loop:
+            lines.append(
+                f"user loop at {loop['size']} px: {loop['steps']} steps, {loop['episodes']} "
+                f"episodes (mean {loop['mean_episode_steps']:.1f} steps), "
+                f"{loop['resets_to_another_scene']} into another scene; per step "
+                f"{loop['step_ms']:.3f} ms stepping + "
+                f"{loop['reset_ms_per_step']:.3f} ms resetting (resets: same scene "
+                f"{_fmt(loop['reset_same_scene_ms'])} ms, another "
+                f"{_fmt(loop['reset_another_scene_ms'])} ms, medians)"
+            )
+    lines += [
         f"peak RSS per env: {_fmt(report['rss_mb'])} MB (imports alone "
-        f"{_fmt(report['rss_import_mb'])} MB, env {_fmt(report['rss_env_mb'])} MB)   "
-        f"target < 400 MB  {mark('rss_mb')}",
+        f"{_fmt(report['rss_import_mb'])} MB, env {_fmt(report['rss_env_mb'])} MB)",
         f"reset: first {_fmt(report['first_reset_ms'])} ms (scene compile + GL), then median "
         f"{_fmt(report['reset_ms'])} ms (max {_fmt(report['reset_max_ms'])}); with "
-        f"compute_optimal_length median {_fmt(report['reset_optimal_ms'])} ms "
+        f"compute_optimal_length (the default) median {_fmt(report['reset_optimal_ms'])} ms "
         f"(max {_fmt(report['reset_optimal_max_ms'])})",
     ]
     prof = report.get("profile")

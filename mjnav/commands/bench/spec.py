@@ -20,14 +20,17 @@ MINIWORLD_ENVS = {
     "miniworld_oneroom_sps": "MiniWorld-OneRoom-v0",
     "miniworld_maze_sps": "MiniWorld-Maze-v0",
 }
-#: The targets of issue 7: (key, description, comparison, threshold).
+#: The targets of issue 11, each checked on figures from one run: (key, description, comparison,
+#: threshold). Ratios rather than absolute figures where the machine's load moves both sides.
 TARGETS: tuple[tuple[str, str, str, float], ...] = (
-    ("env_over_miniworld_oneroom", "env rgb / Miniworld-OneRoom steps/s", ">=", 1.0),
-    ("env_over_miniworld_maze", "env rgb / Miniworld-Maze steps/s", ">=", 1.5),
-    ("step_time_over_raw", "env rgb step time / raw render time", "<=", 1.25),
-    ("vec2_over_env", "vector env x2 / one env steps/s", ">=", 1.7),
-    ("cached_sps", "cached steps/s", ">=", 10_000.0),
-    ("rss_mb", "peak RSS per env (MB)", "<", 400.0),
+    ("loop_over_miniworld_oneroom", "user loop / Miniworld-OneRoom steps/s", ">=", 1.2),
+    ("loop_over_miniworld_maze", "user loop / Miniworld-Maze steps/s", ">=", 2.0),
+    ("step_time_over_raw", "env rgb step time / raw render time", "<=", 1.1),
+    ("detections_time_over_rgb", "env rgb+detections step time / rgb step time", "<=", 1.3),
+    ("cached_sps", "cached steps/s", ">=", 30_000.0),
+    ("train_obs64_sps", "rgb+target+detections steps/s at the train size", ">=", 1_000.0),
+    ("reset_ms", "reset in a compiled scene, median ms", "<=", 5.0),
+    ("switch_ms", "reset that builds a scene not in the cache, median ms", "<=", 50.0),
 )
 
 
@@ -49,6 +52,16 @@ class BenchSpec:
     """Measure Miniworld when it is installed."""
     profile: bool = True
     """Profile the env step (cProfile) and report the breakdown."""
+    loop_steps: int = 2000
+    """Steps of the user loop (random actions, resets timed), at ``size`` and at ``train_size``;
+    0 skips it."""
+    loop_scenes: str = "val"
+    """What the user loop and the scene switches draw from: a split, a scene name, or scene names
+    separated by commas."""
+    train_size: int = 64
+    """Image side of the training figures (``loop64_sps``, ``train_obs64_sps``)."""
+    switches: int = 5
+    """Scene switches timed for ``switch_ms`` (the median); 0 skips them."""
 
     def __post_init__(self) -> None:
         if self.size < 16 or self.steps < 1 or self.repeats < 1:
@@ -56,6 +69,18 @@ class BenchSpec:
                 f"need size >= 16, steps >= 1 and repeats >= 1, got size={self.size}, "
                 f"steps={self.steps}, repeats={self.repeats}"
             )
+        if self.train_size < 16 or self.loop_steps < 0 or self.switches < 0:
+            raise ValueError(
+                f"need train_size >= 16, loop_steps >= 0 and switches >= 0, got "
+                f"train_size={self.train_size}, loop_steps={self.loop_steps}, "
+                f"switches={self.switches}"
+            )
+
+
+def loop_scenes(spec: BenchSpec) -> str | tuple[str, ...]:
+    """``spec.loop_scenes`` as the ``scenes`` keyword of ``gymnasium.make``."""
+    names = tuple(n.strip() for n in spec.loop_scenes.split(",") if n.strip())
+    return names if len(names) > 1 else spec.loop_scenes.strip()
 
 
 def action_sequence(steps: int, seed: int, n_actions: int = N_ACTIONS) -> list[int]:

@@ -23,6 +23,7 @@ from mjnav.commands.bench.probes import (
     env_kwargs,
     profile_env,
     run_env,
+    run_loop,
 )
 from mjnav.commands.bench.spec import (
     CACHE_WARM_PASSES,
@@ -31,6 +32,7 @@ from mjnav.commands.bench.spec import (
     WARMUP_STEPS,
     BenchSpec,
     action_sequence,
+    loop_scenes,
     median,
 )
 
@@ -155,6 +157,103 @@ def _reset_times(spec: BenchSpec) -> dict[str, float | None]:
         out[f"reset{suffix}_max_ms"] = max(times)
         env.close()
     return out
+
+
+def _worker_loop(spec: BenchSpec) -> dict[str, Any]:
+    """Scene switches, the training observations at ``train_size`` and the user loop."""
+    out: dict[str, Any] = {"samples": {}}
+    parts = [
+        _switch_times(spec),  # first: its first visits are this process's first builds
+        _train_obs(spec),
+        _user_loop(spec, "loop", spec.size),
+        _user_loop(spec, "loop64", spec.train_size),
+    ]
+    for part in parts:
+        out["samples"].update(part.pop("samples", {}))
+        out.update(part)
+    return out
+
+
+def _switch_times(spec: BenchSpec) -> dict[str, Any]:
+    """Resets into a scene the env's scene cache no longer holds (default settings otherwise).
+
+    Round robin over one scene more than the cache holds, spread over the split (and so over the
+    kinds of room): after each scene's first visit (timed as ``switch_cold_ms``: the first build
+    in this process), every reset finds its scene evicted.
+    """
+    import gymnasium as gym
+
+    out: dict[str, Any] = {"switch_ms": None, "switch_max_ms": None, "switch_cold_ms": None}
+    if not spec.switches:
+        return out
+    env = gym.make(ENV_ID, scenes=loop_scenes(spec), render_size=spec.size)
+    cache = int(getattr(env.unwrapped.config, "scene_cache_size", 4))
+    names = list(env.unwrapped.config.scene_names)
+    if len(names) <= cache:
+        env.close()
+        out["switch_note"] = f"{spec.loop_scenes!r} has {len(names)} scenes, the cache {cache}"
+        return out
+    ring = [names[i * len(names) // (cache + 1)] for i in range(cache + 1)]  # spread over kinds
+
+    def timed_reset(i: int) -> float:
+        t0 = time.perf_counter()
+        env.reset(seed=spec.seed + i, options={"scene": ring[i % len(ring)]})
+        return 1e3 * (time.perf_counter() - t0)
+
+    cold = [timed_reset(i) for i in range(len(ring))]
+    warm = [timed_reset(len(ring) + i) for i in range(spec.switches)]
+    env.close()
+    out.update(
+        switch_ms=median(warm),
+        switch_max_ms=max(warm),
+        switch_cold_ms=median(cold),
+        switch_scene_cache_size=cache,
+        switch_scenes=ring,
+        samples={"switch_ms": warm, "switch_cold_ms": cold},
+    )
+    return out
+
+
+def _train_obs(spec: BenchSpec) -> dict[str, Any]:
+    """Steps/s of one env at ``train_size``: rgb+target, and with detections (training's)."""
+    import gymnasium as gym
+
+    actions = action_sequence(spec.steps, spec.seed)
+    obs = {"env_rgb64_sps": ("rgb", "target"), "train_obs64_sps": ("rgb", "target", "detections")}
+    envs = {
+        k: gym.make(ENV_ID, **env_kwargs(spec, o, size=spec.train_size)) for k, o in obs.items()
+    }
+    samples: dict[str, list[float]] = {k: [] for k in envs}
+    for env in envs.values():  # compile, GL context, first frames: not timed
+        run_env(env, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+    for r in range(spec.repeats):
+        for key, env in envs.items():
+            samples[key].append(len(actions) / run_env(env, actions, spec.seed + r).seconds)
+    for env in envs.values():
+        env.close()
+    return {**{k: median(v) for k, v in samples.items()}, "samples": samples}
+
+
+def _user_loop(spec: BenchSpec, key: str, size: int) -> dict[str, Any]:
+    """The user loop (``run_loop``) at `size`, in a default env over ``loop_scenes``.
+
+    Every scene is visited once first, untimed: a long training run has compiled each of them
+    before, so only what a run pays again and again (resets, scene switches) is in the figure.
+    """
+    import gymnasium as gym
+
+    if not spec.loop_steps:
+        return {f"{key}_sps": None}
+    env = gym.make(ENV_ID, scenes=loop_scenes(spec), render_size=size)
+    names = env.unwrapped.config.scene_names
+    t0 = time.perf_counter()
+    for i, name in enumerate(names):
+        env.reset(seed=spec.seed + WARMUP_SEED_OFFSET + i, options={"scene": name})
+    first_visits_s = time.perf_counter() - t0
+    loop = run_loop(env, spec.loop_steps, spec.seed)
+    env.close()
+    loop.update(size=size, scenes=len(names), first_visits_s=first_visits_s)
+    return {f"{key}_sps": loop.pop("sps"), key: loop}
 
 
 def _run_vec(vec: Any, actions: Sequence[int], seed: int) -> float:
@@ -290,6 +389,7 @@ def _run_miniworld(env: Any, actions: Sequence[int], seed: int) -> float:
 
 WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
     "main": _worker_main,
+    "loop": _worker_loop,
     "vec": _worker_vec,
     "rss": _worker_rss,
     "miniworld": _worker_miniworld,
