@@ -5,8 +5,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.mjnav-installed
 export MUJOCO_GL ?= egl
+SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup demo test test-all lint format train bench clean
+.PHONY: setup demo test test-all viewer-check lint format train bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -24,6 +25,13 @@ test: $(STAMP)  ## the test suite (slow tests excluded; `make test-all` runs the
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ""
+
+viewer-check: $(STAMP)  ## the real Rerun viewer (headless) opens an episode and a training run
+	@command -v Xvfb >/dev/null && ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || { \
+	  echo "installing xvfb and mesa-vulkan-drivers (the headless viewer's display and Vulkan)"; \
+	  $(SUDO) apt-get update -qq && \
+	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb mesa-vulkan-drivers; }
+	$(BIN)/python -m pytest -q -m slow tests/test_viewer.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

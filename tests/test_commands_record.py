@@ -109,3 +109,27 @@ def test_python_m_entry_point(tmp_path):
         timeout=120,
     )
     assert res.returncode == 0 and "--jpeg-quality" in res.stdout
+
+
+def test_min_optimal_records_only_long_episodes(tmp_path, monkeypatch, capsys):
+    out = tmp_path / "long.rrd"
+    args = ["--scenes", "kitchen_01", "--agent", "oracle", "--episodes", "2", "--out", str(out)]
+    status = record_cli.main([*args, "--min-optimal", "5", "--size", "32", "--map-size", "64"])
+    assert status == 0, capsys.readouterr().err
+    data = read_rrd(out)
+    episodes = data["/world/agent/camera/rgb"]["episode"]
+    assert set(episodes) == {0, 1}
+    # The oracle walks a shortest path, so its actions (frames - 1) are the optimal length.
+    for ep in (0, 1):
+        assert episodes.count(ep) - 1 >= 5
+    verify(out)
+    # A length no start reaches fails with a message, keeping the file valid.
+    monkeypatch.setattr(record_cli, "MAX_DRAWS", 3)
+    bad = tmp_path / "none.rrd"
+    status = record_cli.main(
+        ["--scenes", "bathroom_01", "--out", str(bad), "--min-optimal", "500", "--size", "32"]
+    )
+    assert status == 2
+    assert "no start with optimal length >= 500 in 3 draws" in capsys.readouterr().err
+    verify(bad)
+    assert record_cli.main(["--out", str(bad), "--min-optimal", "-1"]) == 2

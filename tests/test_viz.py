@@ -16,7 +16,8 @@ pytest.importorskip("rerun")
 from rrd_helpers import REPO, RERUN_CLI, make_env, read_rrd, run_episode, verify
 
 import mjnav
-from viz import RecordingPathError, RerunRecorder, TrainingLogger
+from viz import RecordingPathError, RerunRecorder, TrainingLogger, episode_blueprint
+from viz.blueprint import TRAINING_COUNTERS, TRAINING_PLOTS, training_blueprint
 from viz.episode import camera_rotation
 from viz.snapshot import composite
 
@@ -160,4 +161,47 @@ def test_training_logger(tmp_path):
     rgb = data["/world/agent/camera/rgb"]
     assert len(rgb["step"]) == info["episode_length"] + 1
     assert set(rgb["train_step"]) == {60}
+    lines = [t[0] for t in data["/train/log"]["TextLog:text"]]
+    assert lines[0].startswith("recorded episode 0: bathroom_01, find ") and lines[1] == "done"
     verify(path)
+
+
+def _views(container):
+    """Every view below a blueprint container, depth first."""
+    for part in container.contents:
+        if hasattr(part, "class_identifier"):
+            yield part
+        else:
+            yield from _views(part)
+
+
+def test_training_blueprint_one_plot_per_scale(tmp_path):
+    bp = training_blueprint()
+    tabs = bp.root_container
+    assert [t.name for t in tabs.contents] == ["Training", "Episodes", "Other curves"]
+    assert tabs.active_tab == 0
+    plots = {
+        v.name: [c.removeprefix("+ $origin/") for c in v.contents]
+        for v in _views(tabs.contents[0])
+        if v.class_identifier == "TimeSeries"
+    }
+    assert plots["Success / SPL"] == ["success", "val_success", "val_spl"]
+    plotted = [name for names in plots.values() for name in names]
+    assert len(plotted) == len(set(plotted))  # each curve in one plot
+    for counter in TRAINING_COUNTERS:
+        assert counter not in plotted
+        assert f"- $origin/{counter}" in tabs.contents[2].contents
+    # The time panel opens on the training timeline, following the newest data (the run's end).
+    assert bp.time_panel.timeline == "train_step"
+    assert str(bp.time_panel.play_state).lower().endswith("following")
+    # It serializes (the viewer-side checks, e.g. a valid active tab, run on save).
+    bp.save("mjnav-train", tmp_path / "train.rbl")
+    episode_blueprint(follow=True).save("mjnav", tmp_path / "episode.rbl")
+    assert (tmp_path / "train.rbl").stat().st_size > 0
+
+
+def test_training_blueprint_plots_every_trainer_column():
+    logs = pytest.importorskip("agents.crest.rl.logs", reason="needs the agent extra (torch)")
+    plotted = {name for _, names, _ in TRAINING_PLOTS for name in names}
+    columns = set(logs.CSV_FIELDS) - {"step", "update"} - set(TRAINING_COUNTERS)
+    assert columns == plotted, "viz.blueprint.TRAINING_PLOTS is out of step with the trainer's log"

@@ -64,26 +64,106 @@ def _episode_views() -> tuple[rrb.Container, rrb.Container]:
     return scene, ego
 
 
-def episode_blueprint() -> rrb.Blueprint:
-    """3D scene, ego view, top-down map, depth, segmentation, reward plots and the action log."""
+#: Playback speed of episodes in actions (``step`` ticks) per second: slow enough to follow.
+EPISODE_FPS = 5.0
+
+
+def episode_blueprint(*, follow: bool = False) -> rrb.Blueprint:
+    """3D scene, ego view, top-down map, depth, segmentation, reward plots and the action log.
+
+    The file opens playing the ``step`` timeline at ``EPISODE_FPS``; with `follow` it opens on
+    the last frame instead (the whole path drawn: what the README's screenshot shows).
+    """
     scene, ego = _episode_views()
     return rrb.Blueprint(
         rrb.Horizontal(scene, ego, column_shares=[1, 1]),
-        rrb.TimePanel(expanded=True),
+        rrb.TimePanel(
+            state="expanded",
+            timeline="step",
+            fps=EPISODE_FPS,
+            play_state="following" if follow else "playing",
+        ),
         rrb.SelectionPanel(expanded=False),
         rrb.BlueprintPanel(expanded=False),
     )
 
 
+#: Curves of the training tab: (view title, ``train/<name>`` series, fixed y range or None).
+#: Names are the trainer's ``log.csv`` columns (``agents/crest/rl/logs.py``); each plot groups
+#: series of one scale, so no curve lies flat under another's range.
+TRAINING_PLOTS: tuple[tuple[str, tuple[str, ...], tuple[float, float] | None], ...] = (
+    ("Success / SPL", ("success", "val_success", "val_spl"), (0.0, 1.0)),
+    ("Val distance to success (m)", ("val_dts",), None),
+    ("Return (reward per episode)", ("reward",), None),
+    ("Episode length (actions)", ("episode_length",), None),
+    ("Policy loss", ("policy_loss",), None),
+    ("Value loss", ("value_loss",), None),
+    ("Entropy", ("entropy",), None),
+    ("Approx. KL", ("approx_kl",), None),
+    ("Clip fraction", ("clip_frac",), (0.0, 1.0)),
+    ("Grad norm (before clipping)", ("grad_norm",), None),
+    ("Learning rate", ("lr",), None),
+    ("Env steps / s", ("steps_per_s",), None),
+)
+
+#: Counters the trainer logs that grow without bound; kept in the file, left off every plot.
+TRAINING_COUNTERS: tuple[str, ...] = ("episodes", "time_s", "update")
+
+
+def _training_curves() -> rrb.Container:
+    plots = [
+        rrb.TimeSeriesView(
+            origin="train",
+            name=title,
+            contents=[f"+ $origin/{name}" for name in names],
+            axis_y=rrb.ScalarAxis(range=y_range) if y_range is not None else None,
+            plot_legend=rrb.PlotLegend(visible=len(names) > 1),
+        )
+        for title, names, y_range in TRAINING_PLOTS
+    ]
+    return rrb.Horizontal(
+        rrb.Grid(*plots, grid_columns=4),
+        rrb.Vertical(
+            rrb.TextDocumentView(origin="train/config", name="Config"),
+            rrb.TextLogView(origin="train/log", name="Run log"),
+            row_shares=[2, 1],
+        ),
+        column_shares=[5, 1],
+        name="Training",
+    )
+
+
+def _other_curves() -> rrb.View:
+    """Every ``train/*`` series the training tab does not plot (e.g. a custom ``log_scalars``)."""
+    known = [name for _, names, _ in TRAINING_PLOTS for name in names]
+    return rrb.TimeSeriesView(
+        origin="train",
+        name="Other curves",
+        contents=[
+            "+ $origin/**",
+            *(f"- $origin/{name}" for name in (*known, *TRAINING_COUNTERS)),
+            "- $origin/config",
+            "- $origin/log",
+        ],
+    )
+
+
 def training_blueprint() -> rrb.Blueprint:
-    """Training curves (``train/**``) in one tab, recorded evaluation episodes in the other."""
+    """A training run: the curves tab (one plot per scale), recorded episodes, other curves.
+
+    The time panel opens on the ``train_step`` timeline, following the latest data, so a file
+    opens on the end of the run (the last recorded episode's final frame) rather than playing
+    from step 0. Switch the timeline to ``step`` to play the recorded episodes.
+    """
     scene, ego = _episode_views()
     return rrb.Blueprint(
         rrb.Tabs(
-            rrb.TimeSeriesView(origin="train", name="Training curves"),
+            _training_curves(),
             rrb.Horizontal(scene, ego, column_shares=[1, 1], name="Episodes"),
+            _other_curves(),
+            active_tab=0,
         ),
-        rrb.TimePanel(expanded=True),
+        rrb.TimePanel(state="collapsed", timeline="train_step", play_state="following"),
         rrb.SelectionPanel(expanded=False),
         rrb.BlueprintPanel(expanded=False),
     )

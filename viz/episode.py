@@ -135,7 +135,7 @@ class EpisodeLogger:
             "log/actions",
             rr.TextLog(
                 f"episode {self.episodes}: {info['scene']}, find {info['target_name']} "
-                f"(optimal {info['optimal_length']} actions)",
+                f"(optimal {_optimal_text(int(info['optimal_length']))})",
                 level="INFO",
             ),
         )
@@ -297,13 +297,15 @@ class EpisodeLogger:
         w.log(
             "log/actions",
             rr.TextLog(
-                f"episode {self.episodes} ended: {outcome} after {length} actions, SPL {spl:.3f}",
+                f"episode {self.episodes} ended: {outcome} after {length} actions"
+                + (f", SPL {spl:.3f}" if optimal > 0 else ""),
                 level="INFO" if success else "WARN",
             ),
         )
         text = self._episode_text(self._info0, self._targets) + (
-            f"\n\n**Outcome:** {outcome}; {length} actions (optimal {optimal}), SPL {spl:.3f}, "
-            f"return {self._return:+.3f}, "
+            f"\n\n**Outcome:** {outcome}; {length} actions (optimal {_optimal_text(optimal)})"
+            + (f", SPL {spl:.3f}" if optimal > 0 else "")
+            + f", return {self._return:+.3f}, "
             f"final distance to success {info['distance_to_success']:.2f} m"
         )
         w.log("episode/info", rr.TextDocument(text, media_type="text/markdown"))
@@ -318,5 +320,11 @@ class EpisodeLogger:
             f"## Episode {self.episodes}\n\n"
             f"**Scene:** {info['scene']}  \n**Target:** {info['target_name']} "
             f"({', '.join(targets)})  \n**Start:** x {x:.2f} m, y {y:.2f} m, yaw {yaw:.0f} deg, "
-            f"pitch {pitch:.0f} deg  \n**Optimal length:** {info['optimal_length']} actions"
+            f"pitch {pitch:.0f} deg  \n"
+            f"**Optimal length:** {_optimal_text(int(info['optimal_length']))}"
         )
+
+
+def _optimal_text(optimal: int) -> str:
+    # An env made with compute_optimal_length=False (e.g. a trainer's, for speed) reports -1.
+    return f"{optimal} actions" if optimal > 0 else "not computed"

@@ -145,6 +145,14 @@ class TrainingLogger:
         except BaseException:
             log.abort()
             raise
+        outcome = "success" if record["success"] else "failure"
+        self.log_text(
+            step,
+            f"recorded episode {log.episodes - 1}: {record['scene']}, find {record['target']}: "
+            f"{outcome} in {record['episode_length']} actions "
+            f"(optimal {record['optimal_length']}), return {record['return']:.3f}",
+            level="INFO" if record["success"] else "WARN",
+        )
         self._since_flush = 0
         return record
 

@@ -22,6 +22,9 @@ from mjnav.episodes import RandomAgent, ShortestPathAgent, load, run_episodes, s
 from mjnav.metrics import format_table, summarize_by_kind
 
 DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
+#: Recorded episodes start at least this many actions (DONE included) from success: the paper's
+#: L >= 5 episodes, which show a search rather than a turn and a DONE.
+MIN_OPTIMAL = 5
 
 
 def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> int:
@@ -53,11 +56,20 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
 
     has_viz = importlib.util.find_spec("rerun") is not None and importlib.util.find_spec("viz")
     if has_viz:
-        print("[3/4] recording 2 oracle and 2 random episodes to Rerun")
+        print(
+            f"[3/4] recording 2 oracle and 2 random episodes (optimal length >= {MIN_OPTIMAL}) "
+            "to Rerun"
+        )
         from mjnav.commands.record import record
 
         rrd = out / "random.rrd"
-        common: dict[str, Any] = {"scenes": "val", "episodes": 2, "size": 128, "quiet": True}
+        common: dict[str, Any] = {
+            "scenes": "val",
+            "episodes": 2,
+            "size": 128,
+            "quiet": True,
+            "min_optimal": MIN_OPTIMAL,
+        }
         print(record(out / "episodes.rrd", agent="oracle", **common), file=sys.stderr)
         print(record(rrd, agent="random", seed=1, **common), file=sys.stderr)
         report += [
@@ -86,7 +98,7 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
 
             rrd = out / "crest_quick.rrd"
             done = record(rrd, scenes="bathroom_07", agent=f"checkpoint:{ckpt}", episodes=2,
-                          size=64, max_steps=50, quiet=True)  # fmt: skip
+                          size=64, max_steps=50, min_optimal=MIN_OPTIMAL, quiet=True)  # fmt: skip
             print(done, file=sys.stderr)
             report.append(f"its episodes: rerun {rrd}")
             print(f"      its episodes: rerun {rrd}")

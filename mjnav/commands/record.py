@@ -21,6 +21,9 @@ if TYPE_CHECKING:
 #: Program name in usage and help (``python -m mjnav.commands.record`` says the same).
 PROG = "mjnav record"
 
+#: Starts drawn per recorded episode before ``--min-optimal`` gives up.
+MAX_DRAWS = 200
+
 
 def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
     """An agent from its command-line spec: ``random``, ``oracle`` or ``checkpoint:PATH``.
@@ -120,13 +123,54 @@ def open_recording(
     return env, actor
 
 
+def draw_start(
+    env: RerunRecorder, min_optimal: int, *, seed: int | None = None, tries: int | None = None
+) -> dict[str, Any]:
+    """Reset options of a start whose optimal length is at least `min_optimal`.
+
+    Starts are drawn by resetting the env under the recorder (nothing is recorded) until one
+    qualifies; its scene, target and pose are returned for the recorder's own reset. The
+    optimal length counts the final DONE, as SPL's l_i and the paper's L >= 5 subset do.
+
+    Raises:
+        ValueError: no qualifying start in `tries` (default ``MAX_DRAWS``) draws.
+    """
+    base = env.env  # the env the recorder wraps: its resets are not recorded
+    tries = MAX_DRAWS if tries is None else tries
+    longest = 0
+    for i in range(tries):
+        _, info = base.reset(seed=seed if i == 0 else None)
+        longest = max(longest, int(info["optimal_length"]))
+        if info["optimal_length"] >= min_optimal:
+            x, y, yaw, pitch = (float(v) for v in info["pose"])
+            return {
+                "scene": info["scene"],
+                "target": info["target_name"],
+                "start_pose": (x, y, yaw, pitch),
+            }
+    raise ValueError(
+        f"no start with optimal length >= {min_optimal} in {tries} draws (longest {longest}); "
+        "lower --min-optimal or record larger scenes"
+    )
+
+
 def record_episodes(
-    env: RerunRecorder, agent: Any, episodes: int, *, seed: int | None = 0, quiet: bool = False
+    env: RerunRecorder,
+    agent: Any,
+    episodes: int,
+    *,
+    seed: int | None = 0,
+    quiet: bool = False,
+    min_optimal: int = 0,
 ) -> Recorded:
     """Run `episodes` episodes of `agent` in the recording `env`, then finalize the file.
 
-    The first reset uses `seed`. Ctrl-C or SIGTERM stops the run and keeps the completed
-    episodes (``interrupted`` is set).
+    The first reset uses `seed`. With `min_optimal`, only starts whose optimal length
+    (``info["optimal_length"]``, DONE included) is at least that are recorded (``draw_start``).
+    Ctrl-C or SIGTERM stops the run and keeps the completed episodes (``interrupted`` is set).
+
+    Raises:
+        ValueError: `min_optimal` finds no qualifying start (the file keeps the episodes before).
     """
     from mjnav.episodes import run_episode
 
@@ -143,7 +187,12 @@ def record_episodes(
     successes, interrupted, t0 = 0, False, time.perf_counter()
     try:
         for ep in range(episodes):
-            result = run_episode(env, agent, seed=seed if ep == 0 else None, on_step=on_step)
+            first_seed = seed if ep == 0 else None
+            if min_optimal > 0:
+                options = draw_start(env, min_optimal, seed=first_seed)
+                result = run_episode(env, agent, options=options, on_step=on_step)
+            else:
+                result = run_episode(env, agent, seed=first_seed, on_step=on_step)
             successes += result["success"]
             if bar is not None:
                 bar.set_postfix(steps=env.steps_recorded, success=f"{successes}/{ep + 1}")
@@ -167,17 +216,33 @@ def record_episodes(
 
 
 def record(
-    out: str | os.PathLike[str], *, episodes: int = 1, seed: int = 0, quiet: bool = False, **kw: Any
+    out: str | os.PathLike[str],
+    *,
+    episodes: int = 1,
+    seed: int = 0,
+    quiet: bool = False,
+    min_optimal: int = 0,
+    **kw: Any,
 ) -> Recorded:
     """Record `episodes` episodes to `out`; `kw` are the keywords of ``open_recording``.
 
+    Args:
+        min_optimal: Record only episodes whose optimal length (DONE included) is at least this.
+
     Raises:
-        RecordingPathError, ValueError, ImportError: as ``open_recording``.
+        RecordingPathError, ValueError, ImportError: as ``open_recording``; ValueError also when
+            `min_optimal` finds no start.
     """
+    _check_counts(episodes, min_optimal)
+    env, agent = open_recording(out, seed=seed, **kw)
+    return record_episodes(env, agent, episodes, seed=seed, quiet=quiet, min_optimal=min_optimal)
+
+
+def _check_counts(episodes: int, min_optimal: int) -> None:
     if episodes < 1:
         raise ValueError("--episodes must be >= 1")
-    env, agent = open_recording(out, seed=seed, **kw)
-    return record_episodes(env, agent, episodes, seed=seed, quiet=quiet)
+    if min_optimal < 0:
+        raise ValueError("--min-optimal must be >= 0")
 
 
 def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
@@ -197,6 +262,14 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         "--agent", default="oracle", help="random | oracle | checkpoint:PATH (default: oracle)"
     )
     p.add_argument("--episodes", type=int, default=1, help="number of episodes (default: 1)")
+    p.add_argument(
+        "--min-optimal",
+        type=int,
+        default=0,
+        metavar="N",
+        help="record only episodes whose optimal length (shortest path + DONE, SPL's l_i) is at "
+        "least N; 5 gives the paper's L>=5 episodes (default: 0, any)",
+    )
     p.add_argument("--out", required=True, help="output file, must end in .rrd")
     p.add_argument(
         "--seed",
@@ -247,8 +320,7 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     from viz.rrd import RecordingPathError
 
     try:
-        if args.episodes < 1:
-            raise ValueError("--episodes must be >= 1")
+        _check_counts(args.episodes, args.min_optimal)
         env, agent = open_recording(
             args.out,
             scenes=args.scenes,
@@ -264,7 +336,18 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     except (RecordingPathError, ValueError, ImportError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    done = record_episodes(env, agent, args.episodes, seed=args.seed, quiet=args.quiet)
+    try:
+        done = record_episodes(
+            env,
+            agent,
+            args.episodes,
+            seed=args.seed,
+            quiet=args.quiet,
+            min_optimal=args.min_optimal,
+        )
+    except ValueError as err:  # --min-optimal found no start; the file keeps what came before
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     print(done, file=sys.stderr)
     return 130 if done.interrupted else 0
 
