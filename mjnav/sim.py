@@ -32,6 +32,11 @@ from mjnav.scenes import (
     Scene,
 )
 
+#: A geom group no camera draws: frustum culling parks the geoms out of view there.
+GROUP_CULLED = 5
+#: The geom groups the egocentric camera draws.
+_EGO_GROUPS = (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
+
 _FORK_HELP = (
     "this process was forked from a parent that had already rendered with OpenGL; EGL contexts "
     "do not survive fork() (the child would hang). Start workers with 'spawn' or 'forkserver', "
@@ -126,7 +131,13 @@ class Simulator:
         self._rgb_buffer: np.ndarray | None = None
         self._seg_buffer: np.ndarray | None = None
         self._depth_buffer: np.ndarray | None = None
-        self._seg_table: np.ndarray | None = None
+        # Static geom data for frustum culling: groups, world centres, bounding radii.
+        self._geom_groups = self.model.geom_group.copy()
+        self._geom_centre = self.data.geom_xpos.copy()
+        self._geom_radius = self.model.geom_rbound.copy()
+        self._ego_drawn = np.isin(
+            self._geom_groups, (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
+        )
         self._ego_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING))
         self._map_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_MARKER))
         self._ray_groups = np.zeros(6, dtype=np.uint8)
@@ -311,7 +322,17 @@ class Simulator:
         segmentation pass is decoded through a segid -> instance table built once per scene.
         """
         cam = self._camera("ego", self.size)
-        cam.update(scene_option=self._ego_option)
+        # Frustum culling: geoms whose bounding sphere lies wholly outside the view are moved to
+        # a group the ego camera does not draw, for the scene update only (rays and collisions
+        # read the groups too, and never run meanwhile). llvmpipe pays for every vertex, seen
+        # or not; a 90 deg view sees a third or so of a room. No visible pixel changes.
+        drawn = self._in_view() & self._ego_drawn
+        groups = self.model.geom_group
+        groups[~drawn] = GROUP_CULLED
+        try:
+            cam.update(scene_option=self._ego_option)
+        finally:
+            groups[:] = self._geom_groups
         ctx = self.physics.contexts
         with ctx.gl.make_current() as gl:
             gl.call(self._draw, cam, rgb or depth, depth, segmentation)
@@ -329,8 +350,18 @@ class Simulator:
         if segmentation:
             seg = self._seg_buffer[::-1].astype(np.int32)
             segid = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
-            out["instance"] = self._segid_instance(cam)[segid]
+            out["instance"] = self._segid_instance(cam, np.flatnonzero(drawn))[segid]
         return out
+
+    def _in_view(self) -> np.ndarray:
+        """Geoms whose bounding sphere meets the ego camera's view (square image, 90 deg FOV)."""
+        fwd, right, up = camera_frame(self.pose.yaw_deg, self.pose.pitch_deg)
+        rel = self._geom_centre - self.eye(self.pose.x, self.pose.y)
+        z, xr, xu = rel @ fwd, np.abs(rel @ right), np.abs(rel @ up)
+        r = self._geom_radius
+        # Each side plane of the frustum is at 45 deg: its distance to a centre is (|x| - z)/sqrt 2.
+        slack = r * math.sqrt(2.0)
+        return (z > -r) & (xr <= z + slack) & (xu <= z + slack)
 
     def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
         """The GL passes of ``render`` (runs on dm_control's GL thread)."""
@@ -360,22 +391,27 @@ class Simulator:
                 for f, v in zip(flags, before, strict=True):
                     scn.flags[f] = v
 
-    def _segid_instance(self, cam: engine.Camera) -> np.ndarray:
+    def _segid_instance(self, cam: engine.Camera, drawn: np.ndarray) -> np.ndarray:
         """Table from a segmentation colour (segid + 1; 0 is background) to a target-instance id.
 
-        The scene is static and the ego options never change, so ``mjv_updateScene`` lists the
-        same geoms in the same order every time: the table is built once (rebuilt if the number
-        of scene geoms ever changes).
+        ``mjv_updateScene`` lists the drawn model geoms first, in model order (segid = index),
+        then any decoration; `drawn` holds those geom ids. The first and last entries are
+        checked against the scene, and the scene read geom by geom if they ever disagree.
         """
         scn = cam.scene.ptr
-        if self._seg_table is None or len(self._seg_table) != scn.ngeom + 1:
-            table = np.full(scn.ngeom + 1, -1, dtype=np.int32)
-            geom = int(mujoco.mjtObj.mjOBJ_GEOM)
-            for g in scn.geoms[: scn.ngeom]:
-                if g.segid != -1 and g.objtype == geom:
-                    table[g.segid + 1] = self.geom_instance[g.objid]
-            self._seg_table = table
-        return self._seg_table
+        n = len(drawn)
+        table = np.full(scn.ngeom + 1, -1, dtype=np.int32)
+        geoms = scn.geoms
+        if n == 0:
+            return table
+        if n <= scn.ngeom and geoms[0].objid == drawn[0] and geoms[n - 1].objid == drawn[-1]:
+            table[1 : n + 1] = self.geom_instance[drawn]
+            return table
+        geom = int(mujoco.mjtObj.mjOBJ_GEOM)  # pragma: no cover - the order above always holds
+        for g in geoms[: scn.ngeom]:
+            if g.segid != -1 and g.objtype == geom:
+                table[g.segid + 1] = self.geom_instance[g.objid]
+        return table
 
     def render_map(self, pose: Pose | None = None, size: int = 512) -> np.ndarray:
         """Top-down orthographic view of the room with the agent marker at `pose`."""
