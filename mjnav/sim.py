@@ -88,6 +88,14 @@ def _contexts_for(physics: engine.Physics) -> engine.Contexts:
         return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
 
 
+def _make_current(gl: _render.Renderer) -> None:
+    """Make `gl` current on this thread for real. dm_control skips ``eglMakeCurrent`` when it
+    believes its context is already current, but another GL user in the process (a
+    ``mujoco.Renderer``, a viewer) may have made its own current since; drawing would then go to
+    that context's framebuffers. Re-making the current context current is cheap."""
+    gl._platform_make_current()
+
+
 def _shared_gl() -> _render.Renderer:
     """The process's shared GL context (made on first use; dm_control frees it at exit)."""
     global _SHARED_GL
@@ -372,6 +380,7 @@ class Simulator:
             self._depth_buffer = np.empty((size, size), dtype=np.float32)
         rect, scn = mujoco.MjrRect(0, 0, size, size), cam.scene.ptr
         con = self.physics.contexts.mujoco.ptr
+        _make_current(self.physics.contexts.gl)
         # Every scene's MjrContext has its own offscreen framebuffer on the one shared GL
         # context: bind this scene's, whichever scene drew last.
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, con)
@@ -429,8 +438,13 @@ class Simulator:
         """Make this scene's offscreen framebuffer the shared GL context's target, so that a
         dm_control ``Camera.render`` of this scene draws here (``render`` does it itself)."""
         ctx = self.physics.contexts
+
+        def bind() -> None:
+            _make_current(ctx.gl)
+            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
+
         with ctx.gl.make_current() as gl:
-            gl.call(mujoco.mjr_setBuffer, mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
+            gl.call(bind)
 
     def map_pixel(self, x: float, y: float, size: int = 512) -> tuple[float, float]:
         """Pixel (column, row) of a floor point in ``render_map(size=size)``."""

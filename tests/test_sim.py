@@ -149,3 +149,51 @@ def test_new_scene_renders_after_a_mujoco_renderer_closed():
     )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert "rendered" in run.stdout, run.stderr[-2000:]
+
+
+_BESIDE_RENDERER = (
+    "import gymnasium as gym, mujoco, numpy as np, mjnav\n"
+    "kw = dict(scenes='kitchen_01', render_size=32, compute_optimal_length=False,\n"
+    "          observations=('rgb', 'detections'))\n"
+    "def run(env, between=lambda: None):\n"
+    "    env.reset(seed=5); out = []\n"
+    "    for i in range(12):\n"
+    "        between(); o = env.step((1, 0, 4, 2, 3)[i % 5])[0]\n"
+    "        out.append((o['rgb'], o['detections']))\n"
+    "    return out\n"
+    "alone = run(gym.make(mjnav.ENV_ID, **kw))\n"
+    "other = gym.make(mjnav.ENV_ID, **{**kw, 'scenes': 'bathroom_07'}); other.reset(seed=0)\n"
+    "m = other.unwrapped.world.sim.model; d = mujoco.MjData(m); mujoco.mj_forward(m, d)\n"
+    "r = mujoco.Renderer(m, 32, 32)\n"
+    "def draw():\n"
+    "    r.update_scene(d); r.render(); r.enable_segmentation_rendering()\n"
+    "    r.update_scene(d); r.render(); r.disable_segmentation_rendering()\n"
+    "mixed = run(gym.make(mjnav.ENV_ID, **kw), draw)\n"
+    "KEY = {'rgb': 0, 'detections': 1}[CHECK]\n"
+    "same = [np.array_equal(a[KEY], b[KEY]) for a, b in zip(alone, mixed)]\n"
+    "bad = [i for i, ok in enumerate(same) if not ok]\n"
+    "print('same frames' if not bad else f'{CHECK} differs at steps {bad}')\n"
+)
+
+
+def _beside_renderer(check: str) -> str:
+    code = f"CHECK = {check!r}\n" + _BESIDE_RENDERER
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert "same frames" in run.stdout or "differs" in run.stdout, run.stderr[-3000:]
+    return run.stdout
+
+
+def test_detections_stay_right_beside_a_mujoco_renderer():
+    """A ``mujoco.Renderer`` drawing in the same process makes its own GL context current;
+    the env must still draw into its own (once it read back the other's stale segmentation and
+    crashed). In a subprocess: the renderer's close leaves EGL broken."""
+    assert "same frames" in _beside_renderer("detections")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="known, also before the shared GL context: after a mujoco.Renderer draws, frames "
+    "looking at kitchen_01's floor shade ~14% of their pixels differently (texture state?)",
+)
+def test_rgb_stays_right_beside_a_mujoco_renderer():
+    assert "same frames" in _beside_renderer("rgb")
