@@ -62,25 +62,33 @@ def detections(instance: np.ndarray, instance_category: np.ndarray) -> np.ndarra
     """
     h, w = instance.shape
     out = np.zeros((len(CATEGORIES), DETECTION_FIELDS), dtype=np.float32)
-    counts = np.bincount(instance.ravel() + 1, minlength=len(instance_category) + 1)[1:]
-    present = np.flatnonzero(counts)
-    if not len(present):
+    flat = instance.ravel()
+    pix = np.flatnonzero(flat >= 0)  # target pixels only: a small part of most frames
+    if not len(pix):
         return out
+    ids = flat[pix]
+    counts = np.bincount(ids, minlength=len(instance_category))
     best: dict[int, int] = {}
-    for inst in present:
+    for inst in np.flatnonzero(counts):
         cat = int(instance_category[inst])
         if cat not in best or counts[inst] > counts[best[cat]]:
             best[cat] = int(inst)
+    # Bounding boxes of every instance in one pass over its pixels (min/max row and column).
+    rows, cols = pix // w, pix % w
+    n = len(counts)
+    r0, c0 = np.full(n, h), np.full(n, w)
+    r1, c1 = np.full(n, -1), np.full(n, -1)
+    np.minimum.at(r0, ids, rows)
+    np.minimum.at(c0, ids, cols)
+    np.maximum.at(r1, ids, rows)
+    np.maximum.at(c1, ids, cols)
     for cat, inst in best.items():
-        mask = instance == inst
-        rows = np.flatnonzero(mask.any(axis=1))
-        cols = np.flatnonzero(mask.any(axis=0))
         out[cat] = (
             1.0,
-            cols[0] / w,
-            rows[0] / h,
-            (cols[-1] + 1) / w,
-            (rows[-1] + 1) / h,
+            c0[inst] / w,
+            r0[inst] / h,
+            (c1[inst] + 1) / w,
+            (r1[inst] + 1) / h,
             counts[inst] / (h * w),
         )
     return out

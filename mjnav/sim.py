@@ -356,9 +356,13 @@ class Simulator:
                 np.float32
             )
         if segmentation:
-            seg = self._seg_buffer[::-1].astype(np.int32)
-            segid = seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)
-            out["instance"] = self._segid_instance(cam, np.flatnonzero(drawn))[segid]
+            table = self._segid_instance(cam, np.flatnonzero(drawn))
+            seg = self._seg_buffer[::-1]
+            if len(table) <= 256:  # every colour fits the red channel: no 24-bit decode
+                out["instance"] = table[seg[..., 0]]
+            else:
+                seg = seg.astype(np.int32)
+                out["instance"] = table[seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)]
         return out
 
     def _in_view(self) -> np.ndarray:
