@@ -5,6 +5,7 @@ from __future__ import annotations
 import shutil
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -48,9 +49,26 @@ def read_rrd(path: Path) -> dict[str, dict[str, list]]:
     return out
 
 
+def rerun_cli_missing() -> bool:
+    """True (with a warning) when the ``rerun`` CLI is not installed; under CI that fails.
+
+    A test whose other assertions already ran should stay passed, not turn into a skip; CI
+    installs rerun-sdk (which ships the CLI), so there a missing CLI is a broken install.
+    """
+    if RERUN_CLI is not None:
+        return False
+    from conftest import in_ci
+
+    if in_ci():
+        pytest.fail("CI: the rerun CLI (part of rerun-sdk) is not installed", pytrace=False)
+    warnings.warn("rerun CLI not found: the .rrd file was not verified", stacklevel=3)
+    return True
+
+
 def verify(path: Path) -> None:
-    if RERUN_CLI is None:
-        pytest.skip("rerun CLI not found")
+    """``rerun rrd verify`` the file (a warning, not a skip, where the CLI is missing)."""
+    if rerun_cli_missing():
+        return
     res = subprocess.run(
         [RERUN_CLI, "rrd", "verify", str(path)], capture_output=True, text=True, timeout=120
     )

@@ -10,6 +10,7 @@ import sys
 
 import pytest
 
+from mjnav.cli import main as cli_main
 from mjnav.commands import bench
 from mjnav.commands.bench.report import check_targets, format_table
 
@@ -50,7 +51,7 @@ def report(tmp_path_factory) -> dict:
     argv = ["--size", "32", "--steps", "12", "--repeats", "1", "--no-miniworld"]
     argv += ["--loop-steps", str(LOOP_STEPS), "--loop-scenes", LOOP_SCENES]
     argv += ["--train-size", "16", "--switches", "2", "--json"]
-    assert bench.main([*argv, str(out)]) == 0
+    assert cli_main(["bench", *argv, str(out)]) == 0  # `mjnav bench`, through the CLI's hand-off
     return json.loads(out.read_text())
 
 
@@ -152,7 +153,20 @@ def test_cache_pattern_and_targets(report: dict) -> None:
     assert first["warm_pass_misses"] == 0
     assert first["warm_pass_hits"] == 12 * cache["warm_passes"]
     assert set(report["targets"]) == {t[0] for t in bench.TARGETS}
-    assert all(t["met"] in (True, False, None) for t in report["targets"].values())
+    for key, _what, op, threshold in bench.TARGETS:
+        t = report["targets"][key]
+        value = t["value"]
+        if value is None:
+            assert t["met"] is None, key
+        else:
+            expected = (
+                value >= threshold
+                if op == ">="
+                else value <= threshold
+                if op == "<="
+                else value < threshold
+            )
+            assert t["met"] is expected, (key, value, op, threshold)
 
 
 def test_profile_breakdown(report: dict) -> None:
@@ -177,6 +191,7 @@ def test_bench_imports_neither_torch_nor_rerun_nor_miniworld() -> None:
 
 def test_bad_arguments_exit_2(capsys) -> None:
     assert bench.main(["--steps", "0", "--no-miniworld"]) == 2
+    assert cli_main(["bench", "--steps", "0", "--no-miniworld"]) == 2
     assert bench.main(["--scene", "garage_01", "--no-miniworld"]) == 2
     assert bench.main(["--loop-steps", "-1", "--no-miniworld"]) == 2
     assert bench.main(["--train-size", "8", "--no-miniworld"]) == 2

@@ -38,11 +38,18 @@ def test_train_has_no_fixed_list():
         episodes.load("train")
 
 
-def test_save_is_atomic_and_round_trips(tmp_path):
+def test_save_is_atomic_and_round_trips(tmp_path, monkeypatch):
+    from mjnav.episodes import lists
+
     eps = episodes.load("val")[:5]
     path = episodes.save("val", eps, tmp_path / "x.json")
     assert [p.name for p in tmp_path.iterdir()] == ["x.json"]  # no temp file left behind
     assert len(json.loads(path.read_text())["episodes"]) == 5
+    # Read back through load(): the same episodes, field for field (tuples restored).
+    monkeypatch.setattr(lists, "path_for", lambda split: path)
+    back = episodes.load("val")
+    assert back == eps
+    assert all(isinstance(e.start_pose, tuple) for e in back)
 
 
 def test_run_episode_reports_info_success_and_calls_back():

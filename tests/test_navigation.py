@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -75,8 +77,10 @@ def test_distance_to_success_is_zero_when_visible_and_shrinks_along_the_oracle_p
         dists.append(nav.distance_to_success(lp, cat))
         lp = replay(nav, lp, [a])
     assert nav.distance_to_success(lp, cat) == 0.0
-    assert dists[0] >= dists[-1]
     assert all(np.isfinite(dists))
+    # Along a shortest path the distance never grows, and it falls over the walk.
+    assert all(a >= b - 1e-9 for a, b in itertools.pairwise(dists)), dists
+    assert dists[0] > 0.0
 
 
 @pytest.mark.parametrize("split", ["val", "test"])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -11,6 +12,9 @@ import zipfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+#: What a wheel build from a copy of the checkout leaves out (caches, venvs, build outputs).
+_NOT_SOURCES = (".git", ".venv", "build", "dist", "runs", "*.egg-info", "__pycache__", "*.rrd")
+_NOT_SOURCES += (".pytest_cache", ".ruff_cache")
 
 
 def test_import_mjnav_pulls_in_neither_torch_nor_rerun():
@@ -25,6 +29,10 @@ def test_import_mjnav_pulls_in_neither_torch_nor_rerun():
 
 
 def test_wheel_installs_into_a_fresh_venv_and_renders(tmp_path):
+    # Build from a copy: setuptools writes build/ and *.egg-info next to the sources, which must
+    # not land in the checkout under test.
+    src = tmp_path / "src"
+    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*_NOT_SOURCES))
     dist = tmp_path / "dist"
     subprocess.run(
         [
@@ -37,7 +45,7 @@ def test_wheel_installs_into_a_fresh_venv_and_renders(tmp_path):
             "-q",
             "-w",
             str(dist),
-            str(ROOT),
+            str(src),
         ],
         check=True,
     )

@@ -13,7 +13,15 @@ import pytest
 
 pytest.importorskip("rerun")
 
-from rrd_helpers import REPO, RERUN_CLI, make_env, read_rrd, run_episode, verify
+from rrd_helpers import (
+    REPO,
+    RERUN_CLI,
+    make_env,
+    read_rrd,
+    rerun_cli_missing,
+    run_episode,
+    verify,
+)
 
 import mjnav
 from viz import RecordingPathError, RerunRecorder, TrainingLogger, episode_blueprint
@@ -123,8 +131,8 @@ def test_hard_kill_leaves_recoverable_partial(tmp_path):
     with pytest.warns(match="no footer"):  # rerun reads a footerless file by scanning it
         data = read_rrd(partial)
     assert set(data["/world/agent/camera/rgb"]["episode"]) == {0}
-    if RERUN_CLI is None:
-        pytest.skip("rerun CLI not found")
+    if rerun_cli_missing():
+        return
     fixed = tmp_path / "fixed.rrd"
     subprocess.run(
         [RERUN_CLI, "rrd", "merge", "--continue-on-error", str(partial), "-o", str(fixed)],
