@@ -93,7 +93,20 @@ def test_oracle_eval_succeeds_everywhere_and_writes_the_json(tmp_path, capsys):
 
 def test_random_eval_json_keys(tmp_path):
     doc = _reference_eval("random", tmp_path / "random.json")
-    assert set(doc) >= KEYS and doc["episodes"] == 4 and 0.0 <= doc["success"] <= 1.0
+    assert set(doc) >= KEYS and doc["episodes"] == 4
+    recs = doc["records"]
+    assert len(recs) == 4
+    # The summary is the records' SR and SPL (S * l / max(p, l), averaged), worked out here.
+    hits = [bool(r["success"]) for r in recs]
+    assert doc["success"] == pytest.approx(sum(hits) / 4)
+    spl = sum(
+        h * r["optimal_length"] / max(r["episode_length"], r["optimal_length"])
+        for h, r in zip(hits, recs, strict=True)
+    )
+    assert doc["spl"] == pytest.approx(spl / 4)
+    for r in recs:
+        assert r["episode_length"] >= 1 and r["optimal_length"] >= 1
+        assert not r["success"] or r["distance_to_success"] == 0.0  # a success is at a target
 
 
 def test_checkpoint_eval_on_train_and_val(tiny_checkpoint, tmp_path):
@@ -171,10 +184,15 @@ def test_greedy_profile_splits_the_policy_by_success_states(tiny_checkpoint):
     prof = greedy_profile(str(tiny_checkpoint), episodes=2, max_steps=10)
     n = prof["success_states"] + prof["other_states"]
     assert 2 <= n <= 20 and int(prof["action_counts"].sum()) == n
-    for key in ("success_probs", "other_probs"):
+    for key, count in (("success_probs", "success_states"), ("other_probs", "other_states")):
         probs = prof[key]
         assert probs.shape == (6,)
-        assert np.isnan(probs).all() or probs.sum() == pytest.approx(1.0, abs=1e-5)
+        if prof[count] == 0:  # no state of that kind: no mean to take
+            assert np.isnan(probs).all(), key
+        else:
+            assert not np.isnan(probs).any() and (probs >= 0).all(), key
+            assert probs.sum() == pytest.approx(1.0, abs=1e-5), key
+    assert prof["other_states"] > 0  # 2 episodes of up to 10 steps are not all at a target
 
 
 def test_probe_collects_labelled_random_walk_states():

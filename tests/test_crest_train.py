@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 import shutil
-import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -92,7 +92,7 @@ def test_every_variant_trains_a_few_updates(tmp_path, variant):
     assert [int(r["step"]) for r in rows] == [16, 32]
     for r in rows:
         for k in ("policy_loss", "value_loss", "entropy"):
-            assert float(r[k]) == pytest.approx(float(r[k])) and abs(float(r[k])) < 1e6
+            assert math.isfinite(float(r[k])) and abs(float(r[k])) < 1e6
     doc = ckpt.load(out / "last.pt")
     assert doc["variant"] == variant and doc["step"] == 32 and doc["update"] == 2
     assert (out / "metrics.jsonl").read_text().count("\n") == 2
@@ -244,12 +244,6 @@ def test_ctrl_c_saves_a_checkpoint_and_exits_130(tmp_path, monkeypatch):
     assert ckpt.load(out / "last.pt")["step"] == 16  # the finished update, not the half one
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 def test_torchrun_two_processes_train_data_parallel(tmp_path):
     torchrun = Path(sys.executable).with_name("torchrun")
     if not torchrun.exists():
@@ -258,14 +252,11 @@ def test_torchrun_two_processes_train_data_parallel(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1"}
     cmd = [
         str(torchrun),
-        "--nnodes",
-        "1",
+        # --standalone: a local rendezvous on a port the OS picks while torchrun holds it (a
+        # port probed free and released first could be taken before torchrun binds it).
+        "--standalone",
         "--nproc-per-node",
         "2",
-        "--master-addr",
-        "127.0.0.1",
-        "--master-port",
-        str(_free_port()),
         "-m",
         "agents.crest.train",
         *TINY,

@@ -52,6 +52,12 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.add_argument(
+        "--profile",
+        action="store_true",
+        help="time every part of the run (env, act, storage, update forward/backward/optimiser, "
+        "eval, logging, checkpoints) and, first, the vector env alone; writes OUT/profile.json",
+    )
+    p.add_argument(
         "--print-config", action="store_true", help="print the resolved config as JSON and exit"
     )
     presets.add_config_arguments(p)
@@ -96,7 +102,7 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
         print(json.dumps(cfg.to_dict(), indent=2))
         return 0
     try:
-        trainer = Trainer(cfg, Path(args.out), doc, quiet=args.quiet)
+        trainer = Trainer(cfg, Path(args.out), doc, quiet=args.quiet, profile=args.profile)
     except (ValueError, ckpt.CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

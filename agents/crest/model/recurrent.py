@@ -202,11 +202,17 @@ class RecurrentPolicy(nn.Module):
         Returns:
             ``ActResult(action, log_prob, value, state)``.
         """
+        # no_grad, so callers may mix the results with autograd; the trainer's rollout wraps
+        # this in torch.inference_mode (no autograd bookkeeping at all).
         with torch.no_grad():
             logits, value, new_state = self(obs, state, episode_start, prev_action)
-            dist = Categorical(logits=logits)
-            action = logits.argmax(-1) if deterministic else dist.sample()
-            return ActResult(action, dist.log_prob(action), value, new_state)
+            log_probs = torch.log_softmax(logits, dim=-1)
+            if deterministic:
+                action = logits.argmax(-1)
+            else:  # Categorical(logits).sample() without its validation overhead
+                action = torch.multinomial(log_probs.exp(), 1, True).squeeze(-1)
+            log_prob = log_probs.gather(-1, action.unsqueeze(-1)).squeeze(-1)
+            return ActResult(action, log_prob, value, new_state)
 
     def evaluate_actions(
         self,

@@ -8,6 +8,7 @@ one all-reduce per minibatch before the optimiser step (synchronous data paralle
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -56,28 +57,35 @@ class RolloutStorage:
         self.returns = torch.zeros(T, B, device=device)
         self.state0: RecurrentState | None = None
 
+    def put_obs(self, t: int, obs: Mapping[str, Any]) -> dict[str, Tensor]:
+        """Copy the observations of step ``t`` in; returns the stored views (act on them: one
+        copy per step, no per-step tensors)."""
+        out = {}
+        for k, buf in self.obs.items():
+            src = obs[k]
+            buf[t].copy_(torch.from_numpy(src) if isinstance(src, np.ndarray) else src)
+            out[k] = buf[t]
+        return out
+
     def insert(
         self,
         t: int,
-        obs: Mapping[str, Any],
         start: Tensor,
         action: Tensor,
         log_prob: Tensor,
         value: Tensor,
-        reward: Tensor,
-        done: Tensor,
+        reward: np.ndarray,
+        done: np.ndarray,
         prev_action: Tensor,
     ) -> None:
-        """Store step ``t`` (``start``: obs is an episode's first; ``done``: the step ended it;
-        ``prev_action``: the action taken before obs)."""
-        for k, buf in self.obs.items():
-            buf[t] = torch.as_tensor(np.asarray(obs[k]), device=buf.device)
+        """Store step ``t`` but its observations (``put_obs``): ``start``: obs is an episode's
+        first; ``done``: the step ended it; ``prev_action``: the action taken before obs."""
         self.starts[t] = start
         self.actions[t] = action
         self.log_probs[t] = log_prob
         self.values[t] = value
-        self.rewards[t] = reward
-        self.dones[t] = done
+        self.rewards[t] = torch.from_numpy(np.asarray(reward, dtype=np.float32))
+        self.dones[t] = torch.from_numpy(np.asarray(done, dtype=bool))
         self.prev_actions[t] = prev_action
 
     def compute_gae(self, last_value: Tensor, gamma: float, lam: float) -> None:
@@ -129,8 +137,12 @@ def update(
     storage: RolloutStorage,
     settings: PPOSettings,
     generator: torch.Generator | None = None,
+    timer: dict[str, float] | None = None,
 ) -> dict[str, float]:
     """PPO epochs over the rollout; returns mean losses and diagnostics.
+
+    ``timer``, if given, accumulates the seconds of ``update_forward`` (sequence evaluation and
+    loss), ``update_backward`` and ``update_optimizer`` (all-reduce, clip, Adam step, stats).
 
     The policy is put in ``train()`` mode (Random Mask and dropout on) for the update; the rollout
     was collected in ``eval()`` mode, so the ratio also carries the augmentation noise, bounded
@@ -147,9 +159,12 @@ def update(
         k: []
         for k in ("policy_loss", "value_loss", "entropy", "approx_kl", "clip_frac", "grad_norm")
     }
+    clock = time.perf_counter
+    t_fwd = t_bwd = t_opt = 0.0
     for _ in range(settings.epochs):
         perm = torch.randperm(storage.B, generator=generator)
         for m in range(settings.minibatches):
+            t0 = clock()
             idx = perm[m * per_mb : (m + 1) * per_mb].to(storage.actions.device)
             obs = {k: v[:, idx] for k, v in storage.obs.items()}
             log_prob, entropy, values = policy.evaluate_actions(
@@ -168,7 +183,9 @@ def update(
             ent = entropy.mean()
             loss = pg + settings.value_coef * v_loss - settings.entropy_coef * ent
             optimizer.zero_grad(set_to_none=True)
+            t1 = clock()
             loss.backward()
+            t2 = clock()
             if distributed:
                 _all_reduce_grads(params)
             gn = torch.nn.utils.clip_grad_norm_(params, settings.max_grad_norm)
@@ -180,4 +197,13 @@ def update(
                 stats["approx_kl"].append(float(((ratio - 1) - log_ratio).mean()))
                 stats["clip_frac"].append(float(((ratio - 1).abs() > settings.clip).float().mean()))
                 stats["grad_norm"].append(float(gn))
+            t3 = clock()
+            t_fwd, t_bwd, t_opt = t_fwd + t1 - t0, t_bwd + t2 - t1, t_opt + t3 - t2
+    if timer is not None:
+        for key, sec in (
+            ("update_forward", t_fwd),
+            ("update_backward", t_bwd),
+            ("update_optimizer", t_opt),
+        ):
+            timer[key] = timer.get(key, 0.0) + sec
     return {k: float(np.mean(v)) for k, v in stats.items()}

@@ -57,7 +57,19 @@ class TrainConfig:
         None, "step limit per episode (None: 100, 200 in living rooms)"
     )
     num_envs: int = _f(8, "env processes per rank (gymnasium AsyncVectorEnv)")
-    vectorization: str = _f("async", "async (one process per env) or sync (in-process, for tests)")
+    vectorization: str = _f(
+        "async", "async (worker processes, envs_per_worker each) or sync (in-process, for tests)"
+    )
+    envs_per_worker: int = _f(
+        1,
+        "envs each worker process steps in turn (async): fewer processes than envs, so a "
+        "2-core machine does not spend its time switching between 8+ processes",
+    )
+    worker_restarts: int = _f(
+        3,
+        "env workers that die (killed, renderer crash) are replaced this many times in all; "
+        "one more death saves last.pt and exits with status 3 (continue with --resume)",
+    )
     rollout_steps: int = _f(128, "steps per env per rollout (PPO horizon T)")
     total_steps: int | None = _f(None, "stop after this many env steps over all ranks")
     total_episodes: int | None = _f(2_000_000, "stop after this many episodes over all ranks")
@@ -85,6 +97,12 @@ class TrainConfig:
     record_every: int = _f(200, "record a sampled episode to train.rrd every this many updates")
     log_every: int = _f(1, "write scalars every this many updates")
     torch_threads: int | None = _f(None, "torch intra-op threads per rank (None: torch's default)")
+    rollout_threads: int | None = _f(
+        1,
+        "torch threads while collecting rollouts (None: as torch_threads): a batch of a few "
+        "observations gains nothing from more, and idle OpenMP threads spin on the cores the "
+        "env workers need",
+    )
     device: str = _f("auto", "auto (cuda when available), cpu or cuda")
 
     def __post_init__(self) -> None:
@@ -110,15 +128,28 @@ class TrainConfig:
             "epochs",
             "minibatches",
             "log_every",
+            "envs_per_worker",
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
-        for name in ("checkpoint_every", "eval_every", "eval_episodes", "record_every"):
+        for name in (
+            "checkpoint_every",
+            "eval_every",
+            "eval_episodes",
+            "record_every",
+            "worker_restarts",
+        ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 0:
                 raise ValueError(f"{name} must be an int >= 0, got {v!r}")
-        for name in ("total_steps", "total_episodes", "max_episode_steps", "eval_max_steps"):
+        for name in (
+            "total_steps",
+            "total_episodes",
+            "max_episode_steps",
+            "eval_max_steps",
+            "rollout_threads",
+        ):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
                 raise ValueError(f"{name} must be a positive int or None, got {v!r}")
@@ -177,6 +208,7 @@ QUICK = TrainConfig(
     render_size=64,
     max_episode_steps=50,
     num_envs=8,
+    envs_per_worker=4,
     rollout_steps=64,
     total_steps=80_000,
     total_episodes=None,

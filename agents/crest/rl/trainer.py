@@ -29,7 +29,7 @@ from agents.crest.model.factory import config_dict, make_policy
 from agents.crest.model.recurrent import RecurrentState
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.distributed import DistInfo, select_device
-from agents.crest.rl.envs import OBSERVATIONS, make_eval_env, make_vec_env
+from agents.crest.rl.envs import OBSERVATIONS, WorkerDiedError, make_eval_env, make_vec_env
 from agents.crest.rl.logs import TrainLogs
 from agents.crest.rl.ppo import PPOSettings, RolloutStorage, update
 from agents.crest.rl.presets import TrainConfig
@@ -54,6 +54,24 @@ class Carry(NamedTuple):
     prev_action: Tensor
 
 
+#: The parts of a run that ``--profile`` times (seconds, summed over the run).
+PROFILE_PARTS: tuple[str, ...] = (
+    "env",
+    "act",
+    "storage",
+    "update_forward",
+    "update_backward",
+    "update_optimizer",
+    "eval",
+    "logging",
+    "checkpoint",
+    "record",
+)
+
+#: Exit status of a run stopped by an env worker that died once too often.
+WORKER_DIED_STATUS = 3
+
+
 def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
@@ -62,9 +80,16 @@ class Trainer:
     """One rank's training loop (build with a resolved config; ``run()`` returns the exit code)."""
 
     def __init__(
-        self, cfg: TrainConfig, out: Path, doc: dict[str, Any] | None, *, quiet: bool = False
+        self,
+        cfg: TrainConfig,
+        out: Path,
+        doc: dict[str, Any] | None,
+        *,
+        quiet: bool = False,
+        profile: bool = False,
     ) -> None:
-        self.cfg, self.out, self.quiet = cfg, out, quiet
+        self.cfg, self.out, self.quiet, self.profile = cfg, out, quiet, profile
+        self.timer: dict[str, float] = dict.fromkeys(PROFILE_PARTS, 0.0)
         self.d = DistInfo()
         self.device = select_device(cfg.device, self.d)
         self.d.init(self.device)
@@ -224,45 +249,78 @@ class Trainer:
     ) -> tuple[Carry, list[tuple[float, float, float]]]:
         """One rollout of ``rollout_steps`` (policy in eval mode: no mask, no dropout).
 
+        Each step's observations are copied once into the storage and the policy acts on
+        those views; ``act`` runs under ``torch.inference_mode``.
+
         Returns:
             The carry for the next rollout and (success, return, length) of each episode that
-            ended in it.
+            ended in it (episodes cut by a replaced worker are left out).
         """
-        policy, st = self.policy, self.storage
-        policy.eval()
+        self.policy.eval()
+        threads = torch.get_num_threads()
+        if self.cfg.rollout_threads:
+            torch.set_num_threads(self.cfg.rollout_threads)
+        # A normal (not inference-mode) copy of the state: the update backpropagates from it.
+        self.storage.state0 = RecurrentState(*(x.clone() for x in carry.state))
+        try:
+            with torch.inference_mode():
+                carry, finished, last_value = self._collect(carry, ep)
+        finally:
+            torch.set_num_threads(threads)
+        t0 = time.perf_counter()
+        self.storage.compute_gae(last_value.clone(), self.cfg.gamma, self.cfg.gae_lambda)
+        self.timer["storage"] += time.perf_counter() - t0
+        return carry, finished
+
+    def _collect(
+        self, carry: Carry, ep: dict[str, np.ndarray]
+    ) -> tuple[Carry, list[tuple[float, float, float]], Tensor]:
+        policy, st, tm, clock = self.policy, self.storage, self.timer, time.perf_counter
         obs, state, starts, prev_action = carry
-        st.state0 = state.detach()
         finished: list[tuple[float, float, float]] = []
-        with torch.no_grad():
-            for t in range(self.cfg.rollout_steps):
-                res = policy.act(obs, state, starts, prev_action=prev_action)
-                actions = res.action.cpu().numpy()
-                next_obs, reward, term, trunc, infos = self.envs.step(actions)
-                done = np.logical_or(term, trunc)
-                st.insert(
-                    t,
-                    obs,
-                    starts,
-                    res.action,
-                    res.log_prob,
-                    res.value,
-                    torch.as_tensor(reward, dtype=torch.float32, device=self.device),
-                    torch.as_tensor(done, device=self.device),
-                    prev_action,
-                )
-                ep["ret"] += reward
-                ep["len"] += 1
-                for i in np.flatnonzero(done):
-                    # Same-step autoreset: the ended episode's info is under "final_info".
-                    success = float(infos["final_info"]["success"][i])
-                    finished.append((success, float(ep["ret"][i]), float(ep["len"][i])))
-                    ep["ret"][i] = 0.0
-                    ep["len"][i] = 0
-                obs, state, prev_action = next_obs, res.state, res.action
-                starts = torch.as_tensor(done, device=self.device)
-            last_value = policy.act(obs, state, starts, prev_action=prev_action).value
-        st.compute_gae(last_value, self.cfg.gamma, self.cfg.gae_lambda)
-        return Carry(obs, state, starts, prev_action), finished
+        for t in range(self.cfg.rollout_steps):
+            t0 = clock()
+            stored = st.put_obs(t, obs)
+            t1 = clock()
+            res = policy.act(stored, state, starts, prev_action=prev_action)
+            actions = res.action.numpy() if self.device.type == "cpu" else res.action.cpu().numpy()
+            t2 = clock()
+            next_obs, reward, term, trunc, infos = self.envs.step(actions)
+            t3 = clock()
+            done = np.logical_or(term, trunc)
+            st.insert(t, starts, res.action, res.log_prob, res.value, reward, done, prev_action)
+            ep["ret"] += reward
+            ep["len"] += 1
+            for i in np.flatnonzero(done):
+                if not infos["restarted"][i]:
+                    finished.append(
+                        (float(infos["success"][i]), float(ep["ret"][i]), float(ep["len"][i]))
+                    )
+                ep["ret"][i] = 0.0
+                ep["len"][i] = 0
+            obs, state, prev_action = next_obs, res.state, res.action
+            starts = torch.from_numpy(done).to(self.device)
+            t4 = clock()
+            tm["storage"] += (t1 - t0) + (t4 - t3)
+            tm["act"] += t2 - t1
+            tm["env"] += t3 - t2
+        t0 = clock()
+        last_value = policy.act(obs, state, starts, prev_action=prev_action).value
+        tm["act"] += clock() - t0
+        return Carry(obs, state, starts, prev_action), finished, last_value
+
+    def env_alone_rate(self, steps: int) -> float:
+        """Env steps/s of this run's vector env alone, random non-DONE actions (the profile's
+        reference: what the trainer would reach if the agent cost nothing)."""
+        rng = np.random.default_rng(12345)
+        N = self.cfg.num_envs
+        self.envs.reset(seed=[10_000_019 + i for i in range(N)])
+        for _ in range(2):  # warm-up
+            self.envs.step(rng.integers(0, 5, N))
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            self.envs.step(rng.integers(0, 5, N))  # 5 = DONE excluded
+        return steps * N / (time.perf_counter() - t0)
 
     def run(self) -> int:
         """Train until the budget is used (or Ctrl-C / SIGTERM); returns the exit status."""
@@ -292,7 +350,12 @@ class Trainer:
         status = 0
         N, world = cfg.num_envs, self.d.world
         base_seed = cfg.seed * 100_003 + 7919 * self.update_idx + N * self.d.rank
+        env_sps = None
+        steps0 = self.step
         try:
+            if self.profile:
+                env_sps = self.env_alone_rate(max(cfg.rollout_steps, 32))
+            t_start = time.perf_counter()
             obs, _ = self.envs.reset(seed=[base_seed + i for i in range(N)])
             carry = Carry(
                 obs,
@@ -305,7 +368,9 @@ class Trainer:
                 t0 = time.perf_counter()
                 carry, finished = self.collect(carry, ep)
                 lr = self._set_lr((time.perf_counter() - t_start) / 60.0)
-                stats = update(self.policy, self.optimizer, self.storage, self.ppo)
+                stats = update(
+                    self.policy, self.optimizer, self.storage, self.ppo, timer=self.timer
+                )
                 self.window.extend(finished)
                 self.update_idx += 1
                 self.step += cfg.rollout_steps * N * world
@@ -338,15 +403,27 @@ class Trainer:
                     )
                 if self.is_main:
                     assert logs is not None
-                    elapsed = self.elapsed0 + time.perf_counter() - t_start
+                    tm, clock = self.timer, time.perf_counter
+                    elapsed = self.elapsed0 + clock() - t_start
+                    c0 = clock()
                     if cfg.eval_every and self.update_idx % cfg.eval_every == 0:
                         row.update(self._validate_and_keep_best(elapsed))
+                    c1 = clock()
+                    if self.profile:
+                        row.update({f"prof_{k}_s": round(v, 4) for k, v in tm.items()})
                     if self.update_idx % cfg.log_every == 0 or "val_success" in row:
                         logs.scalars(row)
+                    c2 = clock()
                     if cfg.checkpoint_every and self.update_idx % cfg.checkpoint_every == 0:
                         self.save("last.pt", elapsed)
+                    c3 = clock()
                     if cfg.record_every and self.update_idx % cfg.record_every == 0:
                         self.record(logs)
+                    c4 = clock()
+                    tm["eval"] += c1 - c0
+                    tm["logging"] += c2 - c1
+                    tm["checkpoint"] += c3 - c2
+                    tm["record"] += c4 - c3
                     if bar is not None:
                         bar.update(cfg.rollout_steps * N * world)
                         bar.set_postfix(
@@ -370,6 +447,17 @@ class Trainer:
                 self.save("last.pt", elapsed)
                 if logs is not None and cfg.record_every:
                     self.record(logs)
+        except WorkerDiedError as err:
+            status = WORKER_DIED_STATUS
+            if self.is_main:
+                path = self.save("last.pt", self.elapsed0 + time.perf_counter() - t_start)
+                print(
+                    f"\nerror: {err} (after {self.envs.restarts} replaced workers, "
+                    f"--worker-restarts {cfg.worker_restarts}); saved {path} at step "
+                    f"{self.step}; continue with: python -m agents.crest.train --out {out} "
+                    "--resume",
+                    file=sys.stderr,
+                )
         except KeyboardInterrupt:
             status = 130
             if self.is_main:
@@ -389,6 +477,8 @@ class Trainer:
                     close()
                 except Exception as err:
                     print(f"warning: {close.__qualname__} failed: {err}", file=sys.stderr)
+        if self.is_main and self.profile and self.step > steps0:
+            self._write_profile(env_sps, self.step - steps0, time.perf_counter() - t_start)
         if self.is_main and status == 0:
             print(
                 f"done: {self.step} steps, {self.episodes} episodes, "
@@ -396,6 +486,37 @@ class Trainer:
                 file=sys.stderr,
             )
         return status
+
+    def _write_profile(self, env_sps: float | None, steps: int, wall: float) -> dict[str, Any]:
+        """``--profile``: ``OUT/profile.json`` and a table on stderr (this rank's steps)."""
+        tm = self.timer
+        local = steps // self.d.world
+        update_s = tm["update_forward"] + tm["update_backward"] + tm["update_optimizer"]
+        train_loop = sum(tm.values())
+        prof: dict[str, Any] = {
+            "train_sps": steps / wall,
+            "env_sps": env_sps,
+            "train_over_env": (steps / wall) / env_sps if env_sps else None,
+            "update_ms_per_sample": 1e3 * update_s / local,
+            "act_ms_per_sample": 1e3 * tm["act"] / local,
+            "env_ms_per_sample": 1e3 * tm["env"] / local,
+            "storage_ms_per_sample": 1e3 * tm["storage"] / local,
+            "steps": steps,
+            "wall_s": wall,
+            "seconds": {**tm, "other": max(0.0, wall - train_loop)},
+            "num_envs": self.cfg.num_envs,
+            "env_workers": len(getattr(self.envs, "workers", [])),
+            "torch_threads": torch.get_num_threads(),
+            "prev_action_input": self.policy.config.prev_action_input,
+        }
+        (self.out / "profile.json").write_text(json.dumps(prof, indent=2) + "\n")
+        lines = [f"profile ({steps} steps, {wall:.1f} s): {prof['train_sps']:.0f} steps/s"]
+        if env_sps:
+            lines[0] += f", env alone {env_sps:.0f} steps/s (x{prof['train_over_env']:.2f})"
+        for k, v in prof["seconds"].items():
+            lines.append(f"  {k:<18}{v:>9.2f} s {1e3 * v / local:>8.3f} ms/sample")
+        print("\n".join(lines), file=sys.stderr)
+        return prof
 
     def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
         s = self.validate()
