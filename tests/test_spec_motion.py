@@ -19,6 +19,7 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
+from spec_geometry import SceneGeometry
 
 import mjnav
 from mjnav import Action
@@ -28,31 +29,12 @@ RADIUS = 0.2
 STEP = 0.25
 
 
-class Geometry:
-    """Obstacle boxes of one compiled scene (own box math on the model's geoms)."""
-
-    def __init__(self, model: mujoco.MjModel):
-        self.m = model
-        self.d = mujoco.MjData(model)
-        mujoco.mj_kinematics(model, self.d)
-        self.agent_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "agent")
-        xmat = self.d.geom_xmat.reshape(-1, 3, 3)
-        centre = self.d.geom_xpos + np.einsum("nij,nj->ni", xmat, model.geom_aabb[:, :3])
-        half = np.einsum("nij,nj->ni", np.abs(xmat), model.geom_aabb[:, 3:])
-        lo, hi = centre - half, centre + half
-        not_agent = model.geom_bodyid != self.agent_body
-        # Wide: anything between the floor and 2 m (a superset of what can block the agent);
-        # narrow: what certainly blocks it (standing from below 1 m to above 0.1 m).
-        wide = not_agent & (hi[:, 2] > 0.02) & (lo[:, 2] < 2.0)
-        narrow = not_agent & (hi[:, 2] > 0.1) & (lo[:, 2] < 1.0)
-        self.wide = np.stack([lo[wide, 0], lo[wide, 1], hi[wide, 0], hi[wide, 1]], 1)
-        self.narrow = np.stack([lo[narrow, 0], lo[narrow, 1], hi[narrow, 0], hi[narrow, 1]], 1)
+class Geometry(SceneGeometry):
+    """The scene's obstacle boxes (tests/spec_geometry.py) and clearance along a segment."""
 
     @staticmethod
     def clearance(p: np.ndarray, boxes: np.ndarray) -> float:
-        dx = np.maximum(np.maximum(boxes[:, 0] - p[0], 0.0), p[0] - boxes[:, 2])
-        dy = np.maximum(np.maximum(boxes[:, 1] - p[1], 0.0), p[1] - boxes[:, 3])
-        return float(np.hypot(dx, dy).min())
+        return SceneGeometry.box_clearance(float(p[0]), float(p[1]), boxes)
 
     def segment_clearance(self, p0, p1, boxes: np.ndarray) -> float:
         """Minimum clearance along p0-p1, sampled every 5 mm (under-estimates by < 3 mm)."""
@@ -64,20 +46,6 @@ class Geometry:
             np.maximum(boxes[None, :, 1] - q[:, 1, None], 0.0), q[:, 1, None] - boxes[None, :, 3]
         )
         return float(np.hypot(dx, dy).min())
-
-    def on_floor(self, x: float, y: float) -> bool:
-        geomid = np.zeros(1, dtype=np.int32)
-        dist = mujoco.mj_ray(
-            self.m,
-            self.d,
-            np.array([x, y, 1.0]),
-            np.array([0.0, 0.0, -1.0]),
-            None,
-            1,
-            self.agent_body,
-            geomid,
-        )
-        return 0.99 <= dist <= 1.0 + 1e-9
 
 
 def make_env(**kw):

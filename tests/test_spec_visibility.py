@@ -20,6 +20,7 @@ import gymnasium
 import mujoco
 import numpy as np
 import pytest
+from spec_geometry import SceneGeometry
 
 import mjnav
 from mjnav import CATEGORIES, Action
@@ -37,16 +38,12 @@ def compiled_model(env) -> mujoco.MjModel:
     return env.unwrapped.world.sim.model
 
 
-class Oracle:
+class Oracle(SceneGeometry):
     """Independent geometry of one compiled scene: instances, obstacles, rays, frustum."""
 
     def __init__(self, model: mujoco.MjModel):
-        self.m = model
-        self.d = mujoco.MjData(model)
-        mujoco.mj_kinematics(self.m, self.d)
+        super().__init__(model)  # boxes and the floor probe: tests/spec_geometry.py
         m = self.m
-        agent = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "agent")
-        self.agent_body = agent
         self.instances: list[tuple[str, int, np.ndarray]] = []  # (category, root body, geom ids)
         pat = re.compile(r"^([A-Za-z]+)_(\d+)/?$")
         for body in range(1, m.nbody):
@@ -58,44 +55,12 @@ class Oracle:
                 geoms = np.flatnonzero(m.body_rootid[m.geom_bodyid] == body)
                 self.instances.append((hit.group(1), body, geoms))
         self.geom_root = m.body_rootid[m.geom_bodyid]
-        # World AABBs of all geoms, from the local AABB and the world rotation.
-        xmat = self.d.geom_xmat.reshape(-1, 3, 3)
-        centre = self.d.geom_xpos + np.einsum("nij,nj->ni", xmat, m.geom_aabb[:, :3])
-        half = np.einsum("nij,nj->ni", np.abs(xmat), m.geom_aabb[:, 3:])
-        lo, hi = centre - half, centre + half
-        not_agent = m.geom_bodyid != agent
-        # Everything between the floor and well above the agent's head (the wide set), and
-        # everything clearly standing on the floor at body height (the narrow set).
-        wide = not_agent & (hi[:, 2] > 0.02) & (lo[:, 2] < 2.0)
-        narrow = not_agent & (hi[:, 2] > 0.1) & (lo[:, 2] < 1.0)
-        self.boxes_wide = np.stack([lo[wide, 0], lo[wide, 1], hi[wide, 0], hi[wide, 1]], 1)
-        self.boxes_narrow = np.stack(
-            [lo[narrow, 0], lo[narrow, 1], hi[narrow, 0], hi[narrow, 1]], 1
-        )
-
-    def on_floor(self, x: float, y: float) -> bool:
-        """Inside the room: a ray straight down from 1 m meets the floor (and nothing else)."""
-        geomid = np.zeros(1, dtype=np.int32)
-        dist = mujoco.mj_ray(
-            self.m,
-            self.d,
-            np.array([x, y, 1.0]),
-            np.array([0.0, 0.0, -1.0]),
-            None,
-            1,
-            self.agent_body,
-            geomid,
-        )
-        return 0.99 <= dist <= 1.0 + 1e-9
 
     def points(self, inst: int) -> np.ndarray:
         return self.d.geom_xpos[self.instances[inst][2]]
 
     def clearance(self, x: float, y: float, boxes: np.ndarray | None = None) -> float:
-        b = self.boxes_wide if boxes is None else boxes
-        dx = np.maximum(np.maximum(b[:, 0] - x, 0.0), x - b[:, 2])
-        dy = np.maximum(np.maximum(b[:, 1] - y, 0.0), y - b[:, 3])
-        return float(np.hypot(dx, dy).min())
+        return self.box_clearance(x, y, self.wide if boxes is None else boxes)
 
     def ray_hits(self, eye: np.ndarray, point: np.ndarray, inst: int) -> bool:
         vec = point - eye
