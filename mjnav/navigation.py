@@ -64,7 +64,14 @@ class _SceneGrid:
         # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
         free_strict = (inside & (clearance >= AGENT_RADIUS)).reshape(nx, ny)
         free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * _S)).reshape(nx, ny)
-        return cls(nx, ny, cells, free_strict, free_relaxed)
+        return cls(nx, ny, *_frozen(cells, free_strict, free_relaxed))
+
+
+def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+    """`arrays` made read-only: they are shared by every navmesh of the scene in the process."""
+    for a in arrays:
+        a.flags.writeable = False
+    return arrays
 
 
 #: Scene grids per (scene recipe, resolution), shared by the navmeshes of this process.
@@ -109,7 +116,7 @@ class NavMesh:
     def reachable_points(self) -> np.ndarray:
         """Free 0.25 m lattice points in the largest region connected by MOVE_AHEAD, as (N, 2)."""
         if self._grid.reachable is None:
-            self._grid.reachable = self._largest_component()
+            (self._grid.reachable,) = _frozen(self._largest_component())
         return self._grid.reachable
 
     def _largest_component(self) -> np.ndarray:
@@ -158,7 +165,7 @@ class NavMesh:
             pts = [
                 p for i, p in enumerate(sim.instance_points) if sim.instance_category[i] == category
             ]
-            got = np.concatenate(pts) if pts else np.zeros((0, 3))
+            (got,) = _frozen(np.concatenate(pts) if pts else np.zeros((0, 3)))
             self._points[category] = got
         return got
 
@@ -232,7 +239,7 @@ class NavMesh:
             succ = geometry.grid_distances(
                 self.free_strict, goal_strict, self.res, cut_corners=False
             )
-            got = (heur, succ)
+            got = _frozen(heur, succ)
             self._fields[category] = got
         return got
 

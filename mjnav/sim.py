@@ -79,13 +79,23 @@ def _contexts_for(physics: engine.Physics) -> engine.Contexts:
     closed), a new shared context is made once and the scene tried again.
     """
     global _SHARED_GL
-    try:
+
+    def make() -> engine.Contexts:
         gl = _shared_gl()
+        _really_current(gl)  # the scene's buffers and textures must be made on the shared one
         return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
+
+    try:
+        return make()
     except Exception:
         _SHARED_GL = None  # left to dm_control's own clean-up at exit
-        gl = _shared_gl()
-        return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
+        return make()
+
+
+def _really_current(gl: _render.Renderer) -> None:
+    """Make `gl` current on its thread for real, from outside a draw (see ``_make_current``)."""
+    with gl.make_current() as ctx:
+        ctx.call(_make_current, gl)
 
 
 def _make_current(gl: _render.Renderer) -> None:
@@ -327,7 +337,7 @@ class Simulator:
 
         One scene update and at most two GL passes per call: rgb and depth come from the same
         colour pass (dm_control's ``Camera.render`` would draw once per image), and the
-        segmentation pass is decoded through a segid -> instance table built once per scene.
+        segmentation pass is decoded through a segid -> instance table of the geoms drawn.
         """
         cam = self._camera("ego", self.size)
         # Frustum culling: geoms whose bounding sphere lies wholly outside the view are moved to
@@ -336,8 +346,8 @@ class Simulator:
         # or not; a 90 deg view sees a third or so of a room. No visible pixel changes.
         drawn = self._in_view() & self._ego_drawn
         groups = self.model.geom_group
-        groups[~drawn] = GROUP_CULLED
         try:
+            groups[~drawn] = GROUP_CULLED
             cam.update(scene_option=self._ego_option)
         finally:
             groups[:] = self._geom_groups
@@ -366,14 +376,23 @@ class Simulator:
         return out
 
     def _in_view(self) -> np.ndarray:
-        """Geoms whose bounding sphere meets the ego camera's view (square image, 90 deg FOV)."""
-        fwd, right, up = camera_frame(self.pose.yaw_deg, self.pose.pitch_deg)
-        rel = self._geom_centre - self.eye(self.pose.x, self.pose.y)
+        """Geoms whose bounding sphere meets the ego camera's view, as posed in ``data`` (what
+        GL draws): a square image with the camera's vertical field of view.
+
+        ``geom_rbound`` bounds a geom around ``geom_xpos`` for every geom type the scenes use;
+        it is 0 for planes (infinite), which are therefore never culled.
+        """
+        cam = self._ego_id
+        xmat = self.data.cam_xmat[cam].reshape(3, 3)  # columns: right, up, backward
+        right, up, fwd = xmat[:, 0], xmat[:, 1], -xmat[:, 2]
+        rel = self._geom_centre - self.data.cam_xpos[cam]
         z, xr, xu = rel @ fwd, np.abs(rel @ right), np.abs(rel @ up)
         r = self._geom_radius
-        # Each side plane of the frustum is at 45 deg: its distance to a centre is (|x| - z)/sqrt 2.
-        slack = r * math.sqrt(2.0)
-        return (z > -r) & (xr <= z + slack) & (xu <= z + slack)
+        t = math.tan(math.radians(self.model.cam_fovy[cam]) / 2)  # square image: both axes
+        # A side plane |x| = t z; a centre's distance to it is (|x| - t z) / sqrt(1 + t^2).
+        slack = r * math.sqrt(1.0 + t * t)
+        inside = (z > -r) & (xr <= t * z + slack) & (xu <= t * z + slack)
+        return inside | (r <= 0)
 
     def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
         """The GL passes of ``render`` (runs on dm_control's GL thread)."""
@@ -465,7 +484,10 @@ class Simulator:
         if self.physics is not None:
             contexts = self.physics._contexts
             if contexts is not None:
-                # Free this scene's MjrContext only; the shared GL context stays for the others.
+                # Free this scene's MjrContext only (on the shared context, whatever another GL
+                # user made current); the shared GL context stays for the other scenes.
+                if not contexts.gl.terminated:
+                    _really_current(contexts.gl)
                 contexts.mujoco.free()
                 self.physics._contexts = None
             self.physics.free()

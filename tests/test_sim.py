@@ -183,17 +183,24 @@ def _beside_renderer(check: str) -> str:
     return run.stdout
 
 
-def test_detections_stay_right_beside_a_mujoco_renderer():
-    """A ``mujoco.Renderer`` drawing in the same process makes its own GL context current;
-    the env must still draw into its own (once it read back the other's stale segmentation and
-    crashed). In a subprocess: the renderer's close leaves EGL broken."""
-    assert "same frames" in _beside_renderer("detections")
+@pytest.mark.parametrize("check", ["rgb", "detections"])
+def test_frames_stay_right_beside_a_mujoco_renderer(check):
+    """A ``mujoco.Renderer`` drawing in the same process makes its own GL context current, and
+    dm_control then skips ``eglMakeCurrent``; the env must still make its scenes' buffers and
+    textures on, and draw into, its own context (it once read back the other's segmentation and
+    shaded the floor with the other's texture). In a subprocess: the renderer's close leaves EGL
+    broken."""
+    assert "same frames" in _beside_renderer(check)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known, also before the shared GL context: after a mujoco.Renderer draws, frames "
-    "looking at kitchen_01's floor shade ~14% of their pixels differently (texture state?)",
-)
-def test_rgb_stays_right_beside_a_mujoco_renderer():
-    assert "same frames" in _beside_renderer("rgb")
+def test_render_before_any_set_pose_equals_dm_control():
+    """Culling follows the camera as posed in ``data`` (what GL draws), not a cached pose."""
+    sim = Simulator(build("living_room_22"), size=32)
+    try:
+        fast = sim.render(rgb=True)["rgb"]
+        sim.bind_framebuffer()
+        ref = sim._camera("ego", 32).render(scene_option=sim._ego_option).copy()
+        np.testing.assert_array_equal(fast, ref)
+        assert not NavMesh(sim).reachable_points().flags.writeable  # shared per scene
+    finally:
+        sim.close()
