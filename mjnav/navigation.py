@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from mjnav import geometry
+from mjnav._cache import SceneCache
 from mjnav.rules import (
     AGENT_RADIUS,
     GRID,
@@ -75,8 +75,7 @@ def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 
 
 #: Scene grids per (scene recipe, resolution), shared by the navmeshes of this process.
-_GRIDS: OrderedDict[tuple, _SceneGrid] = OrderedDict()
-_GRID_CACHE_SIZE = 128
+_GRIDS: SceneCache[_SceneGrid] = SceneCache(128)
 
 
 class NavMesh:
@@ -97,16 +96,7 @@ class NavMesh:
         # What depends on the scene alone (grids, start lattice, fields: about 1 MB) is shared by
         # every navmesh of the same scene recipe in this process, so a scene met again is cheap.
         key = None if sim.scene.key is None else (sim.scene.key, resolution)
-        grid = _GRIDS.get(key) if key is not None else None
-        if grid is None:
-            grid = _SceneGrid.of(sim, resolution)
-            if key is not None:
-                _GRIDS[key] = grid
-                while len(_GRIDS) > _GRID_CACHE_SIZE:
-                    _GRIDS.popitem(last=False)
-        else:
-            _GRIDS.move_to_end(key)
-        self._grid = grid
+        self._grid = grid = _GRIDS.get(key, lambda: _SceneGrid.of(sim, resolution))
         self.nx, self.ny, self.cells = grid.nx, grid.ny, grid.cells
         self.free_strict, self.free_relaxed = grid.free_strict, grid.free_relaxed
         self._fields, self._points = grid.fields, grid.points

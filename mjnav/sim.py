@@ -12,11 +12,11 @@ import contextlib
 import copy
 import math
 import os
-from collections import OrderedDict
 
 import mujoco
 import numpy as np
 
+from mjnav._cache import SceneCache
 from mjnav._dm import GL_HELP, _render, engine, mjcf, wrapper
 from mjnav.catalog import CATEGORY_INDEX
 from mjnav.geometry import camera_frame, camera_xmat, segment_box_distance
@@ -51,23 +51,19 @@ _GL_PID: int | None = None
 _SHARED_GL: _render.Renderer | None = None
 #: Compiled models per scene recipe (``Scene.key``), so that a scene met again in this process
 #: skips composing and compiling its MJCF (about 200 ms); about 0.1 MB each.
-_MODELS: OrderedDict[tuple, mujoco.MjModel] = OrderedDict()
-_MODEL_CACHE_SIZE = 256
+_MODELS: SceneCache[mujoco.MjModel] = SceneCache(256)
+
+
+def _compile(scene: Scene) -> mujoco.MjModel:
+    physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
+    model = copy.copy(physics.model.ptr)
+    physics.free()
+    return model
 
 
 def _compiled_physics(scene: Scene) -> engine.Physics:
     """A fresh Physics of `scene`, compiled once per recipe and process, then copied."""
-    model = _MODELS.get(scene.key) if scene.key is not None else None
-    if model is None:
-        physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
-        model = copy.copy(physics.model.ptr)
-        physics.free()
-        if scene.key is not None:
-            _MODELS[scene.key] = model
-            while len(_MODELS) > _MODEL_CACHE_SIZE:
-                _MODELS.popitem(last=False)
-    else:
-        _MODELS.move_to_end(scene.key)
+    model = _MODELS.get(scene.key, lambda: _compile(scene))
     return engine.Physics.from_model(wrapper.MjModel(copy.copy(model)))
 
 
@@ -145,18 +141,16 @@ class Simulator:
         self._index_instances()
         self._index_obstacles()
         self._cameras: dict[tuple[str, int], engine.Camera] = {}
-        # Readback buffers of the ego camera and its segid table (made at the first render).
-        self._rgb_buffer: np.ndarray | None = None
-        self._seg_buffer: np.ndarray | None = None
-        self._depth_buffer: np.ndarray | None = None
+        # Readback buffers of the ego camera (GL writes them in place, bottom row first).
+        self._rgb_buffer = np.empty((size, size, 3), dtype=np.uint8)
+        self._seg_buffer = np.empty((size, size, 3), dtype=np.uint8)
+        self._depth_buffer = np.empty((size, size), dtype=np.float32)
         # Static geom data for frustum culling: groups, world centres, bounding radii.
         self._geom_groups = self.model.geom_group.copy()
         self._geom_centre = self.data.geom_xpos.copy()
         self._geom_radius = self.model.geom_rbound.copy()
-        self._ego_drawn = np.isin(
-            self._geom_groups, (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
-        )
-        self._ego_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING))
+        self._ego_drawn = np.isin(self._geom_groups, _EGO_GROUPS)
+        self._ego_option = self._scene_option(_EGO_GROUPS)
         self._map_option = self._scene_option((GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_MARKER))
         self._ray_groups = np.zeros(6, dtype=np.uint8)
         self._ray_groups[[GROUP_OBJECTS, GROUP_STRUCTURE]] = 1
@@ -397,16 +391,9 @@ class Simulator:
     def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
         """The GL passes of ``render`` (runs on dm_control's GL thread)."""
         size = self.size
-        if self._rgb_buffer is None or self._rgb_buffer.shape[0] != size:
-            self._rgb_buffer = np.empty((size, size, 3), dtype=np.uint8)
-            self._seg_buffer = np.empty((size, size, 3), dtype=np.uint8)
-            self._depth_buffer = np.empty((size, size), dtype=np.float32)
         rect, scn = mujoco.MjrRect(0, 0, size, size), cam.scene.ptr
         con = self.physics.contexts.mujoco.ptr
-        _make_current(self.physics.contexts.gl)
-        # Every scene's MjrContext has its own offscreen framebuffer on the one shared GL
-        # context: bind this scene's, whichever scene drew last.
-        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, con)
+        self._bind()
         if colour:
             mujoco.mjr_render(rect, scn, con)
             depth_buffer = self._depth_buffer if depth else None
@@ -460,14 +447,16 @@ class Simulator:
     def bind_framebuffer(self) -> None:
         """Make this scene's offscreen framebuffer the shared GL context's target, so that a
         dm_control ``Camera.render`` of this scene draws here (``render`` does it itself)."""
+        with self.physics.contexts.gl.make_current() as gl:
+            gl.call(self._bind)
+
+    def _bind(self) -> None:
+        """On the GL thread: make the shared context current for real and bind this scene's
+        offscreen framebuffer (every scene's MjrContext has its own on the one shared context,
+        whichever scene drew last)."""
         ctx = self.physics.contexts
-
-        def bind() -> None:
-            _make_current(ctx.gl)
-            mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
-
-        with ctx.gl.make_current() as gl:
-            gl.call(bind)
+        _make_current(ctx.gl)
+        mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
 
     def map_pixel(self, x: float, y: float, size: int = 512) -> tuple[float, float]:
         """Pixel (column, row) of a floor point in ``render_map(size=size)``."""
