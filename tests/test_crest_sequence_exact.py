@@ -127,3 +127,52 @@ def test_fast_sequence_gradients_equal_the_reference_loop(mode):
         grads.append([p.grad.clone() for p in policy.head.parameters() if p.grad is not None])
     for a, b in zip(*grads, strict=True):
         torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("mask_stage", ["tokens", "features"])
+def test_precomputed_frozen_cnn_maps_give_the_same_numbers(mask_stage):
+    """A frozen CNN's map stored by the rollout (``precompute``) instead of rgb: the PPO
+    sequence evaluation is unchanged, Random Mask included (same torch seed)."""
+    torch.manual_seed(0)
+    space = observation_space(32)
+    policy = make_policy(
+        "crest",
+        space,
+        action_space(),
+        backbone="light",
+        freeze_backbone=True,
+        num_layers=1,
+        d_model=32,
+        nhead=2,
+        dim_feedforward=32,
+        lstm_hidden=48,
+        mask_stage=mask_stage,
+    )
+    policy.train()
+    T, B = 6, 3
+    obs = random_obs(space, (T, B), seed=4)
+    starts = np.zeros((T, B), bool)
+    starts[0] = starts[3, 1] = True
+    actions = torch.randint(0, 6, (T, B))
+    pre = policy.precompute(obs)
+    shapes = policy.precomputed_shapes(
+        {k: (tuple(s.shape), torch.float32) for k, s in space.spaces.items()}
+    )
+    assert "rgb" not in pre and "rgb" not in shapes
+    assert tuple(pre["rgb_features"].shape[2:]) == shapes["rgb_features"][0]
+    state = policy.initial_state(B)
+    torch.manual_seed(1)
+    ref = policy.evaluate_actions(obs, state, starts, actions)
+    torch.manual_seed(1)
+    got = policy.evaluate_actions(pre, state, starts, actions)
+    for a, b in zip(ref, got, strict=True):
+        torch.testing.assert_close(a, b, **TOL)
+    # One step (act) on a precomputed batch matches too; a trainable CNN precomputes nothing.
+    policy.eval()
+    one = {k: v[0] for k, v in obs.items()}
+    r1 = policy.act(one, state, starts[0], deterministic=True)
+    r2 = policy.act(policy.precompute(one), state, starts[0], deterministic=True)
+    torch.testing.assert_close(r1.value, r2.value, **TOL)
+    assert torch.equal(r1.action, r2.action)
+    trainable = _policy("probs", 1)
+    assert set(trainable.precompute(obs)) == set(obs)

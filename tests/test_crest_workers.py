@@ -101,3 +101,22 @@ def test_profile_writes_the_per_part_seconds_and_the_env_alone_rate(tmp_path, ca
     # The running totals also reach metrics.jsonl, one row per update.
     rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert all("prof_update_backward_s" in r for r in rows if "policy_loss" in r)
+
+
+def test_pinned_scenes_give_each_env_its_own_share_kept_compiled():
+    scenes = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01", "kitchen_02")
+    cfg = train.presets.resolve(
+        "quick",
+        {"render_size": 32, "num_envs": 2, "minibatches": 1, "vectorization": "sync"},
+    )
+    for pin, want in ((True, [scenes[0::2], scenes[1::2]]), (False, [scenes, scenes])):
+        envs = rl_envs.make_vec_env(dataclasses.replace(cfg, pin_scenes=pin), scenes)
+        try:
+            for env, names in zip(envs._group.envs, want, strict=True):
+                config = env.unwrapped.config
+                assert config.scene_names == names
+                assert config.scene_cache_size == len(names)  # few scenes: all kept anyway
+        finally:
+            envs.close()
+    with pytest.raises(ValueError, match="pin_scenes must be True or False"):
+        dataclasses.replace(cfg, pin_scenes="yes")

@@ -12,6 +12,13 @@ import torch.nn.functional as F
 from gymnasium import spaces
 
 from agents.crest.model.recurrent import RecurrentPolicy
+from agents.crest.perception.detector import Detector
+from agents.crest.perception.wrapper import (
+    FEATURES_KEY,
+    apply_detector,
+    perception_of,
+    with_detector_space,
+)
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.envs import OBSERVATIONS
 from mjnav import Action
@@ -26,6 +33,9 @@ class CrestAgent:
         image_size: (H, W) the policy was trained on; other ``rgb`` sizes are resized to it
             (area interpolation), so a 64 px policy also runs in a 224 px recording.
         deterministic: Greedy (argmax) actions; False samples from the policy.
+        perception: The learned detector the policy was trained with (None: the env's
+            ground-truth ``detections``). It runs on the env's ``rgb`` unless the observation
+            already carries ``detection_features`` (an env wrapped in ``LearnedDetections``).
     """
 
     def __init__(
@@ -34,10 +44,12 @@ class CrestAgent:
         *,
         image_size: tuple[int, int] | None = None,
         deterministic: bool = True,
+        perception: Detector | None = None,
     ) -> None:
         self.policy = policy.eval()
         self.image_size = image_size
         self.deterministic = deterministic
+        self.perception = perception
         self.reset()
 
     def reset(self) -> None:
@@ -49,6 +61,8 @@ class CrestAgent:
     @torch.no_grad()
     def act(self, obs: dict[str, Any], info: dict[str, Any] | None = None) -> int:
         """The action for one (unbatched) observation."""
+        if self.perception is not None and FEATURES_KEY not in obs:
+            obs = apply_detector(self.perception, obs)
         batch: dict[str, Any] = {}
         for key in self.policy.obs_keys:
             if key not in obs:
@@ -78,9 +92,11 @@ class CrestAgent:
         return int(res.action[0])
 
 
-def policy_space(doc: dict[str, Any]) -> spaces.Dict:
-    """The observation space a checkpoint's policy was built for (rgb at its render size)."""
-    return observation_space(OBSERVATIONS, int(doc["env"]["render_size"]))
+def policy_space(doc: dict[str, Any], detector: Detector | None = None) -> spaces.Dict:
+    """The observation space a checkpoint's policy was built for (rgb at its render size, and
+    the learned detector's ``detections`` and ``detection_features`` if it used one)."""
+    space = observation_space(OBSERVATIONS, int(doc["env"]["render_size"]))
+    return with_detector_space(space, detector)
 
 
 def load_agent(
@@ -99,10 +115,13 @@ def load_agent(
         ValueError: the env lacks an observation the policy needs.
     """
     doc = ckpt.load(path)
-    space = policy_space(doc)
+    detector = perception_of(doc)
+    space = policy_space(doc, detector)
     policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(len(Action)))
     if env is not None:
         have = set(env.observation_space.spaces)
+        if detector is not None:  # the agent makes these from rgb itself
+            have |= {"detections", FEATURES_KEY}
         missing = [k for k in policy.obs_keys if k not in have]
         if missing:
             raise ValueError(
@@ -110,4 +129,6 @@ def load_agent(
                 f"({list(policy.obs_keys)}); create it with observations={tuple(policy.obs_keys)}"
             )
     size = int(doc["env"]["render_size"])
-    return CrestAgent(policy, image_size=(size, size), deterministic=deterministic)
+    return CrestAgent(
+        policy, image_size=(size, size), deterministic=deterministic, perception=detector
+    )

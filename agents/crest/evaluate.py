@@ -162,7 +162,9 @@ def evaluate(
         doc = ckpt.load(checkpoint)
         train_scenes = scenes or doc["env"]["scenes"]
         size = int(doc["env"]["render_size"])
-        observations = OBSERVATIONS
+        # A learned detector runs in the agent on rgb: the env renders no ground-truth labels.
+        learned = doc["env"].get("perception", "gt") != "gt"
+        observations = ("rgb", "target") if learned else OBSERVATIONS
     elif agent_kind in ("random", "oracle"):
         train_scenes = scenes
         size = size or 64

@@ -103,7 +103,7 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
         return 0
     try:
         trainer = Trainer(cfg, Path(args.out), doc, quiet=args.quiet, profile=args.profile)
-    except (ValueError, ckpt.CheckpointError) as err:
+    except (ValueError, FileNotFoundError, ckpt.CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     return trainer.run()

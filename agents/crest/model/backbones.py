@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import torch
 from torch import Tensor, nn
 
@@ -122,13 +124,25 @@ class LightCNN(nn.Module):
         return self.features(x)
 
 
+def _local_path(path: str) -> Path:
+    p = Path(path)
+    if not p.is_absolute() and not p.exists():
+        in_repo = Path(__file__).resolve().parents[3] / p
+        if in_repo.exists():
+            return in_repo
+    return p
+
+
 def build_backbone(name: str, norm: str, weights: str | None = None) -> nn.Module:
     """Build a backbone by name and optionally load local weights.
 
     Args:
         name: ``"resnet18"`` or ``"light"``.
         norm: ``"batch"`` or ``"group"``.
-        weights: Path to a local ``state_dict`` file (``fc.*`` keys ignored), or ``None``.
+        weights: Path to a local ``state_dict`` file (``fc.*`` keys ignored), or to a detector
+            file of ``agents.crest.perception`` (its backbone's weights are taken: the light
+            CNN it was trained with), or ``None``. A relative path missing from the working
+            directory is looked up in the repository (``models/...``).
 
     Returns:
         The backbone, with ``out_channels`` and ``stride`` attributes.
@@ -144,7 +158,13 @@ def build_backbone(name: str, norm: str, weights: str | None = None) -> nn.Modul
     else:
         raise ValueError(f"backbone must be one of ['resnet18', 'light'], got {name!r}")
     if weights is not None:
-        state = torch.load(weights, map_location="cpu", weights_only=True)
+        state = torch.load(_local_path(weights), map_location="cpu", weights_only=True)
+        if isinstance(state, dict) and state.get("format") == "mjnav-detector":
+            state = {
+                k.removeprefix("backbone."): v
+                for k, v in state["state_dict"].items()
+                if k.startswith("backbone.")
+            }
         state = {k: v for k, v in state.items() if not k.startswith("fc.")}
         try:
             net.load_state_dict(state, strict=True)

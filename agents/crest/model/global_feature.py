@@ -125,16 +125,30 @@ class GlobalFeatureEncoder(nn.Module):
             self.backbone.eval()
         return self
 
-    def forward(self, rgb: Tensor) -> Tensor:
-        """Encode images.
+    def backbone_map(self, rgb: Tensor) -> Tensor:
+        """The (pooled) CNN map [B, C, h, w] of uint8 images [B, H, W, 3], before any mask.
+
+        With a frozen backbone this is a fixed function of the image, so RL code may compute
+        it once per frame (``RecurrentPolicy.precompute``) instead of once per PPO epoch.
+        """
+        return self.pool(self.backbone(rgb_to_input(rgb)))
+
+    def forward(self, rgb: Tensor | None = None, *, fmap: Tensor | None = None) -> Tensor:
+        """Encode images, or their precomputed ``backbone_map``.
 
         Args:
             rgb: uint8 images [B, H, W, 3].
+            fmap: ``backbone_map(rgb)`` computed earlier (a frozen backbone only), instead.
 
         Returns:
             Global tokens [B, h*w, d].
         """
-        fmap = self.pool(self.backbone(rgb_to_input(rgb)))
+        if fmap is None:
+            if rgb is None:
+                raise ValueError("GlobalFeatureEncoder needs rgb or fmap")
+            fmap = self.backbone_map(rgb)
+        elif not self.freeze:
+            raise ValueError("a precomputed fmap is only valid for a frozen backbone")
         fmap = self.feature_mask(fmap)
         emb = torch.relu(self.conv(fmap))
         pos = self.pos

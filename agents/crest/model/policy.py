@@ -10,8 +10,9 @@ import torch
 from torch import Tensor, nn
 
 from agents.crest.model.config import CrestConfig
+from agents.crest.model.global_feature import GlobalFeatureEncoder
 from agents.crest.model.head import NavigationHead
-from agents.crest.model.recurrent import RecurrentPolicy, RecurrentState
+from agents.crest.model.recurrent import RGB_FEATURES, RecurrentPolicy, RecurrentState
 
 
 class CrestPolicy(RecurrentPolicy):
@@ -64,6 +65,35 @@ class CrestPolicy(RecurrentPolicy):
                 nn.Linear(row_dim, config.target_shortcut), nn.ReLU()
             )
 
+    def _frozen_global(self) -> GlobalFeatureEncoder | None:
+        g = getattr(self.encoder, "global_feature", None)
+        return g if isinstance(g, GlobalFeatureEncoder) and g.freeze else None
+
+    def precompute(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        """See ``RecurrentPolicy.precompute``: with ``freeze_backbone`` the CNN map replaces rgb."""
+        g = self._frozen_global()
+        if g is None or "rgb" not in obs:
+            return dict(obs)
+        out = {k: v for k, v in obs.items() if k != "rgb"}
+        rgb = torch.as_tensor(obs["rgb"], device=self.device)
+        lead = rgb.shape[:-3]
+        with torch.no_grad():
+            fmap = g.backbone_map(rgb.reshape(-1, *rgb.shape[-3:]))
+        out[RGB_FEATURES] = fmap.reshape(*lead, *fmap.shape[1:])
+        return out
+
+    def precomputed_shapes(
+        self, shapes: Mapping[str, tuple[tuple[int, ...], torch.dtype]]
+    ) -> dict[str, tuple[tuple[int, ...], torch.dtype]]:
+        """See ``RecurrentPolicy.precomputed_shapes``."""
+        g = self._frozen_global()
+        out = dict(shapes)
+        if g is None or "rgb" not in out:
+            return out
+        out.pop("rgb")
+        out[RGB_FEATURES] = ((g.backbone.out_channels, *g.grid), torch.float32)
+        return out
+
     def initial_state(self, batch_size: int) -> RecurrentState:
         """Zero LSTM state and previous-action probabilities for ``batch_size`` envs."""
         return self.head.initial_state(batch_size, self.device)
@@ -89,7 +119,7 @@ class CrestPolicy(RecurrentPolicy):
     ) -> tuple[Tensor, Tensor, RecurrentState]:
         """See ``RecurrentPolicy.forward_sequence``."""
         tensors = self.obs_to_tensors(obs)
-        T, B = tensors["rgb"].shape[:2]
+        T, B = tensors["target"].shape[:2]
         flat = {k: v.reshape(T * B, *v.shape[2:]) for k, v in tensors.items()}
         feats = self._features(flat).reshape(T, B, -1)
         es = self._episode_start(episode_start, (T, B))

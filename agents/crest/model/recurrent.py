@@ -17,6 +17,9 @@ from torch.distributions import Categorical
 
 from agents.crest.model.config import CrestConfig
 
+#: Key of a frozen backbone's map standing in for ``rgb`` in precomputed observations.
+RGB_FEATURES = "rgb_features"
+
 
 class RecurrentState(NamedTuple):
     """What the policy carries between steps, for a batch of B envs.
@@ -126,6 +129,22 @@ class RecurrentPolicy(nn.Module):
         """
         raise NotImplementedError
 
+    # -- optional -----------------------------------------------------------------------------
+    def precompute(self, obs: Mapping[str, Any]) -> dict[str, Any]:
+        """Observations with the per-frame work that training never changes done once.
+
+        A policy whose CNN is frozen returns ``rgb`` replaced by the CNN map (``RGB_FEATURES``),
+        which every method accepts in its place: a rollout stores the map, and the PPO epochs
+        skip the CNN (identical numbers, see tests). The default changes nothing.
+        """
+        return dict(obs)
+
+    def precomputed_shapes(
+        self, shapes: Mapping[str, tuple[tuple[int, ...], torch.dtype]]
+    ) -> dict[str, tuple[tuple[int, ...], torch.dtype]]:
+        """The (shape, dtype) per key of ``precompute``'s output, given the env's."""
+        return dict(shapes)
+
     # -- shared -------------------------------------------------------------------------------
     @property
     def device(self) -> torch.device:
@@ -140,6 +159,8 @@ class RecurrentPolicy(nn.Module):
         """
         out: dict[str, Tensor] = {}
         for key in self.obs_keys:
+            if key == "rgb" and key not in obs and RGB_FEATURES in obs:
+                key = RGB_FEATURES  # precomputed (frozen CNN)
             if key not in obs:
                 raise KeyError(f"observation is missing {key!r}; this policy uses {self.obs_keys}")
             v = torch.as_tensor(obs[key], device=self.device)
@@ -176,7 +197,8 @@ class RecurrentPolicy(nn.Module):
         Returns:
             logits [B, A], value [B], new state.
         """
-        seq = {k: torch.as_tensor(v).unsqueeze(0) for k, v in obs.items() if k in self.obs_keys}
+        keys = (*self.obs_keys, RGB_FEATURES)
+        seq = {k: torch.as_tensor(v).unsqueeze(0) for k, v in obs.items() if k in keys}
         es = None if episode_start is None else torch.as_tensor(episode_start).unsqueeze(0)
         pa = None if prev_action is None else torch.as_tensor(prev_action).unsqueeze(0)
         logits, values, new_state = self.forward_sequence(seq, state, es, pa)

@@ -11,6 +11,7 @@ from agents.crest.model.cross_query import CrossQueryNetwork
 from agents.crest.model.global_feature import GlobalFeatureEncoder, feature_grid, rgb_to_input
 from agents.crest.model.local_feature import LocalFeatureEmbedding
 from agents.crest.model.random_mask import RandomMask
+from agents.crest.model.recurrent import RGB_FEATURES
 from agents.crest.model.residual_transformer import ResidualTransformer
 
 
@@ -94,7 +95,7 @@ class TransformerVisualEncoder(nn.Module):
 
     def features(self, obs: dict[str, Tensor]) -> tuple[Tensor, Tensor]:
         """The (masked in training) global [B, n_global, d] and local [B, n_local, d] tokens."""
-        g = self.mask_global(self.global_feature(obs["rgb"]))
+        g = self.mask_global(self.global_feature(obs.get("rgb"), fmap=obs.get(RGB_FEATURES)))
         appearance = obs.get(self.appearance_key) if self.local_feature.appearance_dim else None
         loc = self.local_feature(obs["detections"], obs["target"], appearance)
         return g, self.mask_local(loc)

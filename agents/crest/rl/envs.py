@@ -19,10 +19,38 @@ from agents.crest.rl.presets import TrainConfig
 OBSERVATIONS: tuple[str, ...] = ("rgb", "target", "detections")
 
 
+@functools.lru_cache(maxsize=2)
+def _process_detector(path: str) -> Any:
+    """One learned detector per worker process, shared by its envs (one torch thread: the
+    process steps its envs in turn, and the other cores belong to the other workers)."""
+    import torch
+
+    from agents.crest.perception.detector import Detector
+
+    torch.set_num_threads(1)
+    return Detector.load(path)
+
+
 def _make_env(
-    scenes: Any, render_size: int, max_steps: int | None, cache: int, worker: bool = True
+    scenes: Any,
+    render_size: int,
+    max_steps: int | None,
+    cache: int,
+    worker: bool = True,
+    perception: str = "gt",
+    index: int = 0,
+    pin: int = 0,
 ) -> gym.Env:
-    """Env factory run inside each worker process (module level: picklable for ``spawn``)."""
+    """Env factory run inside each worker process (module level: picklable for ``spawn``).
+
+    With a learned detector (``perception`` a path) the env renders no ground-truth labels and
+    ``LearnedDetections`` fills ``detections`` and ``detection_features`` from its ``rgb``.
+    With ``pin`` (the number of envs) env ``index`` trains on ``scenes[index::pin]`` only and
+    keeps all of them compiled (``TrainConfig.pin_scenes``).
+    """
+    if pin and len(scenes) > pin:
+        scenes = list(scenes)[index % pin :: pin]
+        cache = len(scenes)
     if worker:
         # The parent handles Ctrl-C (saves a checkpoint, then closes the workers); a worker
         # that died on the same SIGINT first would make that shutdown fail.
@@ -30,16 +58,22 @@ def _make_env(
     os.environ.setdefault("MUJOCO_GL", "egl")
     from mjnav import ENV_ID  # registers the env
 
-    return gym.make(
+    learned = perception != "gt"
+    env = gym.make(
         ENV_ID,
         scenes=scenes,
-        observations=OBSERVATIONS,
+        observations=("rgb", "target") if learned else OBSERVATIONS,
         render_size=render_size,
         max_episode_steps=max_steps,
         compute_optimal_length=False,  # training needs no SPL; saves a shortest path per reset
         scene_cache_size=cache,
         disable_env_checker=True,
     )
+    if learned:
+        from agents.crest.perception.wrapper import LearnedDetections
+
+        env = LearnedDetections(env, _process_detector(perception))
+    return env
 
 
 class WorkerDiedError(RuntimeError):
@@ -94,15 +128,20 @@ class EnvGroup:
 
 
 def _worker(
-    conn: Any, env_fn: Any, n: int, buffers: dict[str, Any], layout: dict[str, Any]
+    conn: Any,
+    env_fn: Any,
+    n: int,
+    buffers: dict[str, Any],
+    layout: dict[str, Any],
+    first: int = 0,
 ) -> None:
-    """A worker process: ``n`` envs, observations into the shared ``buffers``."""
+    """A worker process: envs ``first .. first + n - 1``, observations into ``buffers``."""
     obs = {
         k: np.frombuffer(buffers[k], dtype=dt).reshape(shape) for k, (shape, dt) in layout.items()
     }
     group = None
     try:
-        group = EnvGroup([env_fn() for _ in range(n)], obs)
+        group = EnvGroup([env_fn(index=first + j) for j in range(n)], obs)
         conn.send(("ok", None))
         while True:
             cmd, arg = conn.recv()
@@ -166,7 +205,7 @@ class WorkerVecEnv:
         self.workers: list[dict[str, Any]] = []
         if num_workers <= 0:
             self._group: EnvGroup | None = EnvGroup(
-                [env_fn(worker=False) for _ in range(num_envs)],
+                [env_fn(worker=False, index=i) for i in range(num_envs)],
                 {k: np.zeros(shape, dt) for k, (shape, dt) in self._layout.items()},
             )
             self.obs = self._group.obs
@@ -351,12 +390,13 @@ def _worker_entry(
     for k, (shape, dt) in layout.items():
         row = int(np.prod(shape[1:])) * dt.itemsize
         rows[k] = memoryview(buffers[k]).cast("B")[first * row : (first + n) * row]
-    _worker(conn, env_fn, n, rows, layout)
+    _worker(conn, env_fn, n, rows, layout, first)
 
 
 def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv:
     """``num_envs`` envs in ``ceil(num_envs / envs_per_worker)`` spawn processes (``async``), or
     all in this process (``sync``), resetting in the same step."""
+    from agents.crest.perception.wrapper import load_perception, with_detector_space
     from mjnav import Action
     from mjnav.observations import observation_space
 
@@ -364,13 +404,22 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     # costs ~0.2 s; with the full 80 scenes the env's default LRU of 4 applies.
     cache = len(scene_names) if len(scene_names) <= 8 else 4
     fn = functools.partial(
-        _make_env, list(scene_names), cfg.render_size, cfg.max_episode_steps, cache
+        _make_env,
+        list(scene_names),
+        cfg.render_size,
+        cfg.max_episode_steps,
+        cache,
+        perception=cfg.perception,
+        pin=cfg.num_envs if cfg.pin_scenes else 0,
+    )
+    space = with_detector_space(
+        observation_space(OBSERVATIONS, cfg.render_size), load_perception(cfg.perception)
     )
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
         fn,
         cfg.num_envs,
-        observation_space(OBSERVATIONS, cfg.render_size),
+        space,
         gym.spaces.Discrete(len(Action)),
         workers,
         max_restarts=cfg.worker_restarts,

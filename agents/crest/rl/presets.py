@@ -1,4 +1,5 @@
-"""Training presets as frozen dataclasses (``quick``: 2-core CPU, ``paper``: GPUs) and their CLI."""
+"""Training presets as frozen dataclasses (``quick`` and ``cpu``: 2-core CPU, ``paper``: GPUs)
+and their CLI."""
 
 from __future__ import annotations
 
@@ -53,6 +54,17 @@ class TrainConfig:
     )
     scenes: str | tuple[str, ...] = _f("train", "training scenes: a split or comma-separated names")
     render_size: int = _f(224, "egocentric image side in pixels")
+    pin_scenes: bool = _f(
+        False,
+        "env i trains on scenes[i::num_envs] only and keeps them all compiled, so a reset "
+        "switches to a compiled scene (~35 ms here) instead of compiling one (~220 ms): for "
+        "many scenes and few envs",
+    )
+    perception: str = _f(
+        "gt",
+        "detections the agent reads: gt (the env's ground-truth detector) or the path of a "
+        "learned detector file (agents.crest.perception), which also adds detection_features",
+    )
     max_episode_steps: int | None = _f(
         None, "step limit per episode (None: 100, 200 in living rooms)"
     )
@@ -121,6 +133,10 @@ class TrainConfig:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "model", dict(self.model))
+        if not isinstance(self.perception, str) or not self.perception:
+            raise ValueError(
+                f"perception must be 'gt' or a detector file path, got {self.perception!r}"
+            )
         for name in (
             "render_size",
             "num_envs",
@@ -166,8 +182,9 @@ class TrainConfig:
             )
         if self.lr <= 0 or self.clip <= 0:
             raise ValueError(f"lr and clip must be positive, got {self.lr}, {self.clip}")
-        if not isinstance(self.lr_decay, bool):
-            raise ValueError(f"lr_decay must be True or False, got {self.lr_decay!r}")
+        for name in ("lr_decay", "pin_scenes"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be True or False, got {getattr(self, name)!r}")
         budgets = (self.total_steps, self.total_episodes, self.time_limit_min)
         if self.lr_decay and all(b is None for b in budgets):
             raise ValueError(
@@ -226,10 +243,27 @@ QUICK = TrainConfig(
     device="cpu",
 )
 
-PRESETS: dict[str, TrainConfig] = {"quick": QUICK, "paper": PAPER}
+#: ``cpu``: the whole benchmark on a 2-core CPU (issue 13): the quick network and recipe on all
+#: 80 train scenes (pinned: 10 compiled scenes per env), 50-step training episodes, and the
+#: periodic eval at the env's own limits (100 steps, 200 in living rooms) on 40 val episodes.
+#: The budget is the issue's 2 M steps; at this machine's ~100-150 steps/s that is 4-6 hours,
+#: so runs here use --time-limit-min and resume (docs/results.md).
+CPU = dataclasses.replace(
+    QUICK,
+    scenes="train",
+    pin_scenes=True,
+    total_steps=2_000_000,
+    eval_every=100,
+    eval_episodes=40,
+    eval_max_steps=None,
+    checkpoint_every=50,
+    record_every=200,
+)
+
+PRESETS: dict[str, TrainConfig] = {"quick": QUICK, "cpu": CPU, "paper": PAPER}
 
 #: Fields that fix the network or its inputs: a checkpoint cannot be resumed with others.
-STRUCTURAL_FIELDS: tuple[str, ...] = ("variant", "model", "render_size")
+STRUCTURAL_FIELDS: tuple[str, ...] = ("variant", "model", "render_size", "perception")
 
 
 def _parse_value(text: str) -> Any:
@@ -291,7 +325,7 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
             default=argparse.SUPPRESS,  # absent != an explicit "none"
             metavar=f.name.upper(),
             help=f"{help_text} (paper: {getattr(PAPER, f.name)!r}, "
-            f"quick: {getattr(QUICK, f.name)!r})",
+            f"quick: {getattr(QUICK, f.name)!r}, cpu: {getattr(CPU, f.name)!r})",
         )
 
 

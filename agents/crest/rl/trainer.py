@@ -27,6 +27,7 @@ from agents.crest.agent import CrestAgent
 from agents.crest.evaluate import episode_list
 from agents.crest.model.factory import config_dict, make_policy
 from agents.crest.model.recurrent import RecurrentState
+from agents.crest.perception.wrapper import load_perception, perception_record
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.distributed import DistInfo, select_device
 from agents.crest.rl.envs import OBSERVATIONS, WorkerDiedError, make_eval_env, make_vec_env
@@ -97,6 +98,9 @@ class Trainer:
         if cfg.torch_threads:
             torch.set_num_threads(cfg.torch_threads)
         self.scene_names = resolve_scenes(cfg.scenes)
+        # A learned detector (cfg.perception a path) runs inside the env workers; this copy
+        # serves the periodic eval and the recordings, and its hash goes into checkpoints.
+        self.detector = load_perception(cfg.perception)
         rank_seed = cfg.seed + 1000 * self.d.rank
         torch.manual_seed(rank_seed)
         random.seed(rank_seed)
@@ -128,6 +132,8 @@ class Trainer:
             )
             for k, s in self.envs.single_observation_space.spaces.items()
         }
+        # A frozen CNN's map is stored instead of rgb: the PPO epochs then skip the CNN.
+        shapes = self.policy.precomputed_shapes(shapes)
         self.storage = RolloutStorage(shapes, cfg.rollout_steps, cfg.num_envs, self.device)
         self.window: deque[tuple[float, float, float]] = deque(maxlen=100)
         self.notes: list[str] = []
@@ -169,6 +175,7 @@ class Trainer:
             "env": {
                 "render_size": self.cfg.render_size,
                 "observations": list(OBSERVATIONS),
+                **perception_record(self.cfg.perception),
                 "scenes": list(self.scene_names),
                 "max_episode_steps": self.cfg.max_episode_steps,
             },
@@ -189,16 +196,17 @@ class Trainer:
     # ------------------------------------------------------------------ periodic eval / record
     def _eval_env_get(self) -> Any:
         if self._eval_env is None:
-            self._eval_env = make_eval_env(
-                OBSERVATIONS, self.cfg.render_size, self.cfg.eval_max_steps
-            )
+            keys = OBSERVATIONS if self.detector is None else ("rgb", "target")
+            self._eval_env = make_eval_env(keys, self.cfg.render_size, self.cfg.eval_max_steps)
         return self._eval_env
 
     def validate(self) -> dict[str, float]:
         """Greedy SR/SPL/DTS on the first ``eval_episodes`` of the val list (spread over kinds)."""
         if self._val_episodes is None:
             self._val_episodes = episode_list("val", self.cfg.eval_episodes)
-        agent = CrestAgent(self.policy, image_size=(self.cfg.render_size,) * 2)
+        agent = CrestAgent(
+            self.policy, image_size=(self.cfg.render_size,) * 2, perception=self.detector
+        )
         rng_state = torch.get_rng_state()
         records = run_episodes(self._eval_env_get(), agent, self._val_episodes)
         torch.set_rng_state(rng_state)  # eval draws nothing, but keep the stream exact anyway
@@ -208,7 +216,9 @@ class Trainer:
         """Record one sampled greedy episode to ``train.rrd`` (a training scene, in turn)."""
         if logs.rr is None:
             return
-        agent = CrestAgent(self.policy, image_size=(self.cfg.render_size,) * 2)
+        agent = CrestAgent(
+            self.policy, image_size=(self.cfg.render_size,) * 2, perception=self.detector
+        )
         env = self._eval_env_get()
         scene = self.scene_names[self.update_idx % len(self.scene_names)]
         logs.rr.record_episode(
@@ -280,7 +290,9 @@ class Trainer:
         finished: list[tuple[float, float, float]] = []
         for t in range(self.cfg.rollout_steps):
             t0 = clock()
-            stored = st.put_obs(t, obs)
+            pre = policy.precompute(obs)  # a frozen CNN's map (act time), else obs itself
+            tp = clock()
+            stored = st.put_obs(t, pre)
             t1 = clock()
             res = policy.act(stored, state, starts, prev_action=prev_action)
             actions = res.action.numpy() if self.device.type == "cpu" else res.action.cpu().numpy()
@@ -301,8 +313,8 @@ class Trainer:
             obs, state, prev_action = next_obs, res.state, res.action
             starts = torch.from_numpy(done).to(self.device)
             t4 = clock()
-            tm["storage"] += (t1 - t0) + (t4 - t3)
-            tm["act"] += t2 - t1
+            tm["storage"] += (t1 - tp) + (t4 - t3)
+            tm["act"] += (t2 - t1) + (tp - t0)
             tm["env"] += t3 - t2
         t0 = clock()
         last_value = policy.act(obs, state, starts, prev_action=prev_action).value

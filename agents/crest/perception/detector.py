@@ -1,0 +1,197 @@
+"""``Detector``: the learned stand-in for the env's ground-truth ``detections``.
+
+    from agents.crest.perception import Detector
+    det = Detector.load("models/perception/detector64.pt")
+    rows = det(rgb)               # uint8 [N, H, W, 3] -> float32 [N, 22, 6]
+    feats = det.features(rgb)     # -> float32 [N, 22, A] appearance vectors
+    rows, feats = det.predict(rgb)  # both from one forward pass
+
+A row has the ground-truth layout (``mjnav.observations.detections``): score, x1, y1, x2, y2
+(normalised), area fraction of the category's largest connected region in the predicted
+category map; a detection is a row with score >= 0.5 (the score is the mean predicted
+probability of the category over that region). Categories without a predicted pixel give a row
+of zeros and a zero appearance vector. Images of another size are resized to the detector's
+(area interpolation), as the agent resizes its own inputs.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from scipy import ndimage
+from torch import Tensor
+
+from agents.crest.model.global_feature import rgb_to_input
+from agents.crest.perception.model import DetectorConfig, DetectorNet
+
+#: ``format`` of a detector file (weights and config only; loads with ``weights_only=True``).
+FORMAT = "mjnav-detector"
+#: A row with at least this score is a detection.
+SCORE_THRESHOLD = 0.5
+#: 8-connectivity for the connected regions (an occluder often cuts an object diagonally).
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def _as_batch(rgb: Any) -> Tensor:
+    t = torch.as_tensor(np.asarray(rgb) if not isinstance(rgb, Tensor) else rgb)
+    if t.dim() != 4 or t.shape[-1] != 3 or t.dtype != torch.uint8:
+        raise ValueError(
+            f"rgb must be uint8 [N, H, W, 3] (a batch; use rgb[None] for one image), "
+            f"got {t.dtype} {tuple(t.shape)}"
+        )
+    return t
+
+
+def rows_from_probs(probs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Detection rows from per-pixel category probabilities.
+
+    Args:
+        probs: float [N, C + 1, H, W], softmax over C categories and background (last).
+
+    Returns:
+        rows float32 [N, C, 6] in the ground-truth layout, and the region of each detected
+        category as a bool mask [N, C, H, W] (False for categories with no row).
+    """
+    n, c1, h, w = probs.shape
+    c = c1 - 1
+    label = probs.argmax(1)
+    rows = np.zeros((n, c, 6), np.float32)
+    regions = np.zeros((n, c, h, w), bool)
+    for i in range(n):
+        for cat in np.unique(label[i]):
+            if cat == c:
+                continue
+            comps, k = ndimage.label(label[i] == cat, structure=_EIGHT)
+            counts = np.bincount(comps.ravel(), minlength=k + 1)[1:]
+            region = comps == int(np.argmax(counts)) + 1  # the largest region (first on ties)
+            ys, xs = np.nonzero(region)
+            rows[i, cat] = (
+                float(probs[i, cat][region].mean()),
+                xs.min() / w,
+                ys.min() / h,
+                (xs.max() + 1) / w,
+                (ys.max() + 1) / h,
+                len(ys) / (h * w),
+            )
+            regions[i, cat] = region
+    return rows, regions
+
+
+class Detector:
+    """A trained ``DetectorNet`` with its pre- and post-processing (CPU inference)."""
+
+    def __init__(self, net: DetectorNet, meta: dict[str, Any] | None = None) -> None:
+        """Wrap a network.
+
+        Args:
+            net: The network (put in eval mode here).
+            meta: What made it (command, commit, data, scores), saved with the weights.
+        """
+        self.net = net.eval()
+        self.config: DetectorConfig = net.config
+        self.meta = dict(meta or {})
+
+    @property
+    def appearance_dim(self) -> int:
+        """Width A of the appearance vectors."""
+        return self.config.appearance_dim
+
+    @property
+    def num_categories(self) -> int:
+        """Rows per frame (22)."""
+        return self.config.num_categories
+
+    # -- files ----------------------------------------------------------------------------------
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Detector:
+        """Load a detector file (``torch.load(..., weights_only=True)``).
+
+        Raises:
+            FileNotFoundError: no such file.
+            ValueError: not a detector file, or weights that do not fit its config.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"no detector at {path}; train one with python -m agents.crest.perception.train"
+            )
+        try:
+            doc = torch.load(path, map_location="cpu", weights_only=True)
+        except Exception as err:  # pickle errors, truncated files, foreign formats
+            raise ValueError(f"{path} is not a readable detector file: {err}") from err
+        if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+            raise ValueError(f"{path} is not a detector file (format {FORMAT!r})")
+        net = DetectorNet(DetectorConfig(**doc["config"]))
+        try:
+            net.load_state_dict(doc["state_dict"])
+        except RuntimeError as err:
+            raise ValueError(f"{path}: weights do not fit its config: {err}") from err
+        return cls(net, doc.get("meta"))
+
+    def save(self, path: str | os.PathLike[str]) -> Path:
+        """Write weights, config and meta atomically (no optimiser state)."""
+        from mjnav.fileio import atomic_write
+
+        doc = {
+            "format": FORMAT,
+            "config": self.config.to_dict(),
+            "state_dict": {k: v.detach().cpu() for k, v in self.net.state_dict().items()},
+            "meta": self.meta,
+        }
+        with atomic_write(path, "wb") as f:
+            torch.save(doc, f)
+        return Path(path)
+
+    def backbone_state_dict(self) -> dict[str, Tensor]:
+        """The backbone's weights, keyed for the agent's ``LightCNN`` (``backbone_weights``)."""
+        return {k: v.detach().cpu().clone() for k, v in self.net.backbone.state_dict().items()}
+
+    # -- inference ------------------------------------------------------------------------------
+    def _input(self, rgb: Any) -> Tensor:
+        t = _as_batch(rgb)
+        s = self.config.image_size
+        x = rgb_to_input(t)
+        if tuple(x.shape[-2:]) != (s, s):
+            x = F.interpolate(x, size=(s, s), mode="area")
+        return x
+
+    @torch.inference_mode()
+    def probabilities(self, rgb: Any) -> tuple[Tensor, Tensor]:
+        """Per-pixel category probabilities [N, 23, S, S] and the appearance map at stride 2."""
+        logits, appearance, _ = self.net(self._input(rgb))
+        s = self.config.image_size
+        full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
+        return full.softmax(1), appearance
+
+    @torch.inference_mode()
+    def predict(self, rgb: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Rows [N, 22, 6] and appearance vectors [N, 22, A] (float32) from one forward pass.
+
+        The appearance vector of a category is the average of the appearance map over its
+        region (the row's pixels), zero when the category has no row.
+        """
+        probs, appearance = self.probabilities(rgb)
+        rows, regions = rows_from_probs(probs.numpy())
+        n, c = rows.shape[:2]
+        # Regions at the appearance map's resolution (stride 2): the mean of 2 x 2 blocks.
+        reg = torch.from_numpy(regions).float()
+        h, w = appearance.shape[-2:]
+        reg = F.adaptive_avg_pool2d(reg.view(n * c, 1, *reg.shape[-2:]), (h, w)).view(n, c, -1)
+        app = appearance.flatten(2)  # [N, A, h*w]
+        mass = reg.sum(-1, keepdim=True)
+        feats = torch.bmm(reg, app.transpose(1, 2)) / mass.clamp_min(1e-6)
+        feats = feats * (mass > 0)
+        return rows, feats.numpy().astype(np.float32)
+
+    def __call__(self, rgb: Any) -> np.ndarray:
+        """Detection rows float32 [N, 22, 6] for uint8 images [N, H, W, 3]."""
+        return self.predict(rgb)[0]
+
+    def features(self, rgb: Any) -> np.ndarray:
+        """Appearance vectors float32 [N, 22, A] for uint8 images [N, H, W, 3]."""
+        return self.predict(rgb)[1]

@@ -1,0 +1,205 @@
+"""Score a detector on a dataset split: AP@0.5 per category and the two ObjectNav numbers.
+
+    python -m agents.crest.perception.evaluate --detector models/perception/detector64.pt \\
+        --data runs/perception/data64 --split test --json docs/perception_test.json
+
+- **AP@0.5** (pycocotools' ``COCOeval``: COCO's bbox protocol at IoU 0.5, all areas, 101
+  recall points; torchmetrics' wrapper of it needs torchvision, which this project avoids):
+  the ground truth of a frame is the env's ground-truth detector (one box per category
+  present: its largest instance), the predictions are the detector's rows with a
+  score > 0, ranked by score. mAP is the mean over the categories with ground truth.
+- **Target recall at the success distance**: over (frame, category) pairs where the category
+  passes the 1.5 m visibility rule of DONE (SPEC section 4), the fraction with a detection
+  (score >= 0.5). This is what a learned agent needs to stop in the right place.
+- **False-detection rate**: over (frame, category) pairs with not a single pixel of the
+  category, the fraction with a detection.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from agents.crest.perception import dataset
+from agents.crest.perception.detector import SCORE_THRESHOLD, Detector
+
+
+def predict_all(det: Detector, rgb: np.ndarray, batch: int = 256) -> np.ndarray:
+    """Rows [N, 22, 6] for all frames, in batches."""
+    return np.concatenate([det(rgb[i : i + batch]) for i in range(0, len(rgb), batch)])
+
+
+def average_precision(
+    rows: np.ndarray, gt: np.ndarray, size: int
+) -> tuple[float, dict[int, float]]:
+    """mAP@0.5 and AP@0.5 per category with pycocotools' ``COCOeval`` (bbox, all areas).
+
+    Args:
+        rows: Predicted rows [N, C, 6].
+        gt: Ground-truth rows [N, C, 6] (score 1 where the category is in the frame).
+        size: Image side in pixels (boxes are scored in pixels).
+
+    Returns:
+        mAP over the categories with ground truth, and {category index: AP}.
+    """
+    import contextlib
+    import io
+
+    from pycocotools.coco import COCO
+    from pycocotools.cocoeval import COCOeval
+
+    def xywh(r: np.ndarray) -> list[float]:
+        x1, y1, x2, y2 = (float(v) * size for v in r[1:5])
+        return [x1, y1, x2 - x1, y2 - y1]
+
+    n, c = gt.shape[:2]
+    anns, dets = [], []
+    for i in range(n):
+        for k in np.flatnonzero(gt[i, :, 0] > 0):
+            box = xywh(gt[i, k])
+            anns.append(
+                {
+                    "id": len(anns) + 1,
+                    "image_id": i,
+                    "category_id": int(k),
+                    "bbox": box,
+                    "area": box[2] * box[3],
+                    "iscrowd": 0,
+                }
+            )
+        for k in np.flatnonzero(rows[i, :, 0] > 0):
+            dets.append(
+                {
+                    "image_id": i,
+                    "category_id": int(k),
+                    "bbox": xywh(rows[i, k]),
+                    "score": float(rows[i, k, 0]),
+                }
+            )
+    coco = COCO()
+    coco.dataset = {
+        "images": [{"id": i, "width": size, "height": size} for i in range(n)],
+        "annotations": anns,
+        "categories": [{"id": k} for k in range(c)],
+    }
+    with contextlib.redirect_stdout(io.StringIO()):  # pycocotools prints progress
+        coco.createIndex()
+        result = coco.loadRes(dets) if dets else COCO()
+        if not dets:
+            result.dataset = {"images": coco.dataset["images"], "annotations": []}
+            result.createIndex()
+        ev = COCOeval(coco, result, "bbox")
+        ev.params.iouThrs = np.array([0.5])
+        ev.evaluate()
+        ev.accumulate()
+    # precision[T, R, K, A, M]: IoU 0.5, 101 recall points, categories, area "all", 100 dets.
+    precision = ev.eval["precision"][0, :, :, 0, -1]
+    has_gt = {a["category_id"] for a in anns}
+    per = {}
+    for k in range(c):
+        if k in has_gt:
+            p = precision[:, k]
+            per[k] = float(p[p > -1].mean()) if (p > -1).any() else 0.0
+    mean = float(np.mean(list(per.values()))) if per else float("nan")
+    return mean, per
+
+
+def objectnav_rates(
+    rows: np.ndarray, visible: np.ndarray, segmentation: np.ndarray
+) -> dict[str, float]:
+    """Target recall at the success distance and the false-detection rate.
+
+    Args:
+        rows: Predicted rows [N, C, 6].
+        visible: [N, C] the 1.5 m rule per category.
+        segmentation: [N, H, W] category per pixel (-1 elsewhere).
+
+    Returns:
+        ``recall_at_success``, its pair count, ``false_detection_rate`` and its pair count.
+    """
+    n, c = visible.shape
+    detected = rows[:, :, 0] >= SCORE_THRESHOLD
+    present = np.zeros((n, c), bool)
+    for i in range(n):
+        cats = np.unique(segmentation[i])
+        present[i, cats[cats >= 0]] = True
+    absent = ~present
+    return {
+        "recall_at_success": float(detected[visible].mean()) if visible.any() else float("nan"),
+        "visible_pairs": int(visible.sum()),
+        "false_detection_rate": float(detected[absent].mean()),
+        "absent_pairs": int(absent.sum()),
+    }
+
+
+def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
+    """All numbers of the module docstring for one loaded split (``dataset.load``)."""
+    from mjnav.catalog import CATEGORIES
+
+    rows = predict_all(det, data["rgb"])
+    size = int(data["size"])
+    m, per = average_precision(rows, data["detections"], size)
+    gt_rates = objectnav_rates(data["detections"], data["visible"], data["segmentation"])
+    return {
+        "frames": len(rows),
+        "scenes": [str(s) for s in data["scenes"]],
+        "map50": m,
+        "ap50": {CATEGORIES[c]: a for c, a in sorted(per.items())},
+        **objectnav_rates(rows, data["visible"], data["segmentation"]),
+        "gt_detector_recall_at_success": gt_rates["recall_at_success"],
+    }
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """Markdown: the headline numbers, then AP@0.5 per category."""
+    lines = [
+        "| frames | mAP@0.5 | target recall at 1.5 m | false-detection rate |",
+        "|---:|---:|---:|---:|",
+        f"| {result['frames']} | {result['map50']:.3f} | {result['recall_at_success']:.3f} "
+        f"({result['visible_pairs']} pairs) | {result['false_detection_rate']:.4f} "
+        f"({result['absent_pairs']} pairs) |",
+        "",
+        "| category | AP@0.5 |",
+        "|---|---:|",
+    ]
+    lines += [f"| {name} | {ap:.3f} |" for name, ap in result["ap50"].items()]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI (see the module docstring)."""
+    p = argparse.ArgumentParser(
+        prog="python -m agents.crest.perception.evaluate", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--detector", default="models/perception/detector64.pt")
+    p.add_argument("--data", default="runs/perception/data64")
+    p.add_argument("--split", default="test", choices=("train", "val", "test"))
+    p.add_argument("--json", default=None, help="also write the result here")
+    p.add_argument("--threads", type=int, default=2)
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    try:
+        det = Detector.load(args.detector)
+        data = dataset.load(Path(args.data) / f"{args.split}.npz")
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    result = {"split": args.split, "detector": args.detector, **evaluate(det, data)}
+    print(format_table(result))
+    if args.json:
+        from mjnav.fileio import atomic_write
+
+        with atomic_write(args.json) as f:
+            json.dump(result, f, indent=1)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,117 @@
+"""The detector network: the agent's light CNN as backbone, a small FPN decoder, dense heads.
+
+Why this design: the env's ground-truth detector reports per category the largest instance in
+the frame (score, box, area fraction). A dense per-pixel category head gives exactly that after
+a connected-component pass (``agents.crest.perception.detector``), needs no anchors or box
+matching, and trains on the free per-pixel labels of mjnav's renders. The backbone is
+``LightCNN`` with the agent's widths and input normalisation, so its weights load into the
+agent's global-feature encoder (``CrestConfig.backbone_weights``) unchanged.
+
+Shapes at 64 px: backbone stages at strides 2, 4, 8, 16 (32, 64, 128, 256 channels); the decoder
+merges strides 16 -> 8 -> 4 -> 2; category logits and appearance features at stride 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+import torch.nn.functional as F
+from torch import Tensor, nn
+
+from agents.crest.model.backbones import LightCNN, make_norm
+
+#: The backbone's stage widths: the agent's ``LightCNN`` defaults (weights load into it).
+BACKBONE_WIDTHS: tuple[int, ...] = (32, 64, 128, 256)
+
+
+@dataclass(frozen=True)
+class DetectorConfig:
+    """The detector's architecture and input size (saved with its weights)."""
+
+    num_categories: int = 22
+    """Detection rows (mjnav's target categories)."""
+
+    image_size: int = 64
+    """Side of the input image; other sizes are resized to it (area interpolation)."""
+
+    decoder: int = 64
+    """Channels of the decoder at strides 8 and 4."""
+
+    fine: int = 32
+    """Channels of the stride-2 level (small objects: the median one covers ~8 pixels at 64)."""
+
+    appearance_dim: int = 64
+    """Width of the appearance vector per category (the stand-in for DETR's 256-d feature)."""
+
+    def __post_init__(self) -> None:
+        """Validate sizes."""
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"DetectorConfig.{f.name} must be a positive int, got {v!r}")
+        if self.image_size % 16:
+            raise ValueError(f"image_size must be a multiple of 16, got {self.image_size}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dict for ``torch.save`` (loads with ``weights_only=True``)."""
+        return asdict(self)
+
+
+def _conv(in_ch: int, out_ch: int) -> nn.Sequential:
+    return nn.Sequential(
+        nn.Conv2d(in_ch, out_ch, 3, 1, 1, bias=False), make_norm("group", out_ch), nn.ReLU()
+    )
+
+
+class DetectorNet(nn.Module):
+    """Normalised images [N, 3, S, S] -> category logits, appearance map and the backbone grid."""
+
+    def __init__(self, config: DetectorConfig) -> None:
+        """Build the network.
+
+        Args:
+            config: Sizes.
+        """
+        super().__init__()
+        self.config = config
+        d, fine = config.decoder, config.fine
+        self.backbone = LightCNN("group", BACKBONE_WIDTHS)
+        w2, w4, w8, w16 = BACKBONE_WIDTHS
+        self.lateral16 = nn.Conv2d(w16, d, 1)
+        self.lateral8 = nn.Conv2d(w8, d, 1)
+        self.lateral4 = nn.Conv2d(w4, d, 1)
+        self.lateral2 = nn.Conv2d(w2, fine, 1)
+        self.smooth8 = _conv(d, d)
+        self.smooth4 = _conv(d, d)
+        self.reduce2 = nn.Conv2d(d, fine, 1)
+        self.smooth2 = _conv(fine, fine)
+        self.logits = nn.Conv2d(fine, config.num_categories + 1, 1)  # last channel: background
+        self.appearance = nn.Conv2d(fine, config.appearance_dim, 1)
+
+    def stages(self, x: Tensor) -> list[Tensor]:
+        """The backbone's four stage outputs (strides 2, 4, 8, 16)."""
+        out = []
+        for i, layer in enumerate(self.backbone.features):
+            x = layer(x)
+            if i % 3 == 2:  # after each conv, norm, ReLU triple
+                out.append(x)
+        return out
+
+    def forward(self, x: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+        """Run the network.
+
+        Args:
+            x: ImageNet-normalised images [N, 3, S, S] (``rgb_to_input``).
+
+        Returns:
+            logits [N, 23, S/2, S/2] (22 categories, then background), appearance map
+            [N, A, S/2, S/2], and the backbone's stride-16 grid [N, 256, S/16, S/16].
+        """
+        c2, c4, c8, c16 = self.stages(x)
+        up = lambda t: F.interpolate(t, scale_factor=2.0, mode="nearest")  # noqa: E731
+        p = self.lateral16(c16)
+        p = self.smooth8(self.lateral8(c8) + up(p))
+        p = self.smooth4(self.lateral4(c4) + up(p))
+        p = self.smooth2(self.lateral2(c2) + up(self.reduce2(p)))
+        return self.logits(p), self.appearance(p), c16

@@ -1,0 +1,300 @@
+"""Train the detector on a dataset from ``agents.crest.perception.dataset`` (CPU, minutes).
+
+    python -m agents.crest.perception.train --data runs/perception/data64 \\
+        --out models/perception/detector64.pt --epochs 12
+
+Loss: per-pixel cross-entropy over the 22 categories and background (weighted by the fourth
+root of inverse pixel frequency: see ``class_weights``) plus a soft Dice term over
+the categories present in the batch (small objects would otherwise drown in background pixels),
+on logits upsampled to the image size. Augmentation: horizontal flips (no mjnav rule or label
+has a handedness). AdamW with a one-cycle schedule. ``last.pt`` (weights, optimiser, epoch, rng)
+is written atomically after every epoch (in ``--work``) and ``--resume`` continues from it;
+Ctrl-C loses at most the epoch in progress. The final file holds weights, config and meta only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import Tensor
+
+from agents.crest.model.global_feature import rgb_to_input
+from agents.crest.perception import dataset
+from agents.crest.perception.detector import Detector
+from agents.crest.perception.model import DetectorConfig, DetectorNet
+
+
+def targets(segmentation: np.ndarray, num_categories: int) -> Tensor:
+    """Per-pixel class indices int64: the category, or ``num_categories`` for background."""
+    t = torch.from_numpy(segmentation.astype(np.int64))
+    return torch.where(t < 0, num_categories, t)
+
+
+def class_weights(target: Tensor, num_classes: int, power: float = 0.25) -> Tensor:
+    """Cross-entropy weights ``(f_background / f_class) ** power`` from pixel frequencies.
+
+    Foreground is ~1.4 % of mjnav's 64 px pixels and a rare category ~0.002 %: unweighted, the
+    network first learns to call every pixel background (recall 0 after an epoch, measured).
+    The fourth root lifts rare categories 4-15x without flooding frames with false pixels.
+    """
+    counts = torch.bincount(target.reshape(-1), minlength=num_classes).double().clamp_min(1)
+    freq = counts / counts.sum()
+    return (freq[-1] / freq).pow(power).float()
+
+
+def loss_fn(
+    logits: Tensor, target: Tensor, weight: Tensor | None = None
+) -> tuple[Tensor, dict[str, float]]:
+    """Weighted cross-entropy plus soft Dice over the categories present in the batch.
+
+    Args:
+        logits: [N, C + 1, h, w] at any stride (upsampled to the target's size here).
+        target: [N, H, W] class indices (C = background).
+        weight: Cross-entropy weight per class (``class_weights``), or None.
+
+    Returns:
+        The loss and its parts.
+    """
+    full = F.interpolate(logits, size=target.shape[-2:], mode="bilinear", align_corners=False)
+    ce = F.cross_entropy(full, target, weight=weight)
+    c = full.shape[1] - 1
+    probs = full.softmax(1)[:, :c]
+    onehot = F.one_hot(target, c + 1)[..., :c].permute(0, 3, 1, 2).float()
+    inter = (probs * onehot).sum((0, 2, 3))
+    denom = probs.sum((0, 2, 3)) + onehot.sum((0, 2, 3))
+    present = onehot.sum((0, 2, 3)) > 0
+    if present.any():
+        dice = 1.0 - ((2 * inter + 1.0) / (denom + 1.0))[present].mean()
+    else:
+        dice = full.new_zeros(())
+    return ce + dice, {"ce": float(ce.detach()), "dice": float(dice.detach())}
+
+
+def _commit() -> str:
+    try:
+        out = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
+        )
+        return out.stdout.strip() or "unknown"
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def _save_state(path: Path, payload: dict[str, Any]) -> None:
+    from mjnav.fileio import atomic_write
+
+    with atomic_write(path, "wb", fsync=True) as f:
+        torch.save(payload, f)
+
+
+@torch.no_grad()
+def val_loss(
+    net: DetectorNet, rgb: Tensor, target: Tensor, weight: Tensor, batch: int = 256
+) -> float:
+    """Mean loss over a held-out split (eval mode)."""
+    net.eval()
+    total, n = 0.0, 0
+    for i in range(0, len(rgb), batch):
+        logits = net(rgb_to_input(rgb[i : i + batch]))[0]
+        loss, _ = loss_fn(logits, target[i : i + batch], weight)
+        total += float(loss) * len(logits)
+        n += len(logits)
+    net.train()
+    return total / max(n, 1)
+
+
+def train(
+    data: str | Path,
+    out: str | Path,
+    *,
+    epochs: int = 12,
+    batch_size: int = 64,
+    lr: float = 3e-3,
+    seed: int = 0,
+    threads: int | None = 2,
+    work: str | Path = "runs/perception",
+    resume: bool = False,
+    progress: bool = True,
+    config: DetectorConfig | None = None,
+) -> Detector:
+    """Train a detector and write it to ``out``.
+
+    Args:
+        data: Folder with ``train.npz`` and ``val.npz``.
+        out: The final detector file (weights, config, meta).
+        epochs: Passes over the train frames.
+        batch_size: Frames per step.
+        lr: Peak AdamW learning rate (one-cycle).
+        seed: Seed of torch (init, flips, batch order).
+        threads: torch intra-op threads (None: torch's default).
+        work: Folder of ``last.pt`` and ``log.jsonl``.
+        resume: Continue from ``work/last.pt``.
+        progress: tqdm bar per epoch.
+        config: Architecture (default: ``DetectorConfig`` at the data's image size).
+
+    Returns:
+        The trained detector.
+    """
+    if threads:
+        torch.set_num_threads(threads)
+    torch.manual_seed(seed)
+    data = Path(data)
+    tr, va = dataset.load(data / "train.npz"), dataset.load(data / "val.npz")
+    size = int(tr["size"])
+    config = config or DetectorConfig(image_size=size)
+    if config.image_size != size:
+        raise ValueError(f"data is {size} px but the config wants {config.image_size}")
+    rgb, tgt = torch.from_numpy(tr["rgb"]), targets(tr["segmentation"], config.num_categories)
+    vrgb, vtgt = torch.from_numpy(va["rgb"]), targets(va["segmentation"], config.num_categories)
+    weight = class_weights(tgt, config.num_categories + 1)
+    net = DetectorNet(config)
+    opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
+    steps_per_epoch = -(-len(rgb) // batch_size)
+    sched = torch.optim.lr_scheduler.OneCycleLR(
+        opt, max_lr=lr, total_steps=epochs * steps_per_epoch, pct_start=0.15
+    )
+    work = Path(work)
+    last, log_path = work / "last.pt", work / "log.jsonl"
+    start = 0
+    if resume:
+        if not last.is_file():
+            raise FileNotFoundError(f"--resume: no {last}")
+        st = torch.load(last, map_location="cpu", weights_only=True)
+        if int(st.get("epochs", -1)) != epochs or int(st.get("batch_size", -1)) != batch_size:
+            raise ValueError(
+                f"--resume continues the run in {last} (epochs={st.get('epochs')}, "
+                f"batch_size={st.get('batch_size')}): give the same values, or start afresh "
+                "in another --work"
+            )
+        net.load_state_dict(st["net"])
+        opt.load_state_dict(st["opt"])
+        sched.load_state_dict(st["sched"])
+        torch.set_rng_state(st["torch_rng"])
+        start = int(st["epoch"])
+    t_start = time.perf_counter()
+
+    def state(epoch: int) -> dict[str, Any]:
+        return {
+            "net": net.state_dict(),
+            "opt": opt.state_dict(),
+            "sched": sched.state_dict(),
+            "torch_rng": torch.get_rng_state(),
+            "epoch": epoch,
+            "epochs": epochs,
+            "batch_size": batch_size,
+        }
+
+    net.train()
+    epoch = start
+    try:
+        for epoch in range(start, epochs):
+            order = torch.randperm(len(rgb))
+            bar = None
+            if progress:
+                from tqdm import tqdm
+
+                bar = tqdm(total=steps_per_epoch, desc=f"epoch {epoch + 1}/{epochs}", unit="step")
+            run = 0.0
+            for k in range(steps_per_epoch):
+                idx = order[k * batch_size : (k + 1) * batch_size]
+                x, y = rgb[idx], tgt[idx]
+                flip = torch.rand(len(idx)) < 0.5
+                x = torch.where(flip[:, None, None, None], x.flip(2), x)
+                y = torch.where(flip[:, None, None], y.flip(2), y)
+                logits = net(rgb_to_input(x))[0]
+                loss, parts = loss_fn(logits, y, weight)
+                opt.zero_grad(set_to_none=True)
+                loss.backward()
+                opt.step()
+                sched.step()
+                run = 0.9 * run + 0.1 * loss.item() if k else loss.item()
+                if bar is not None:
+                    bar.update(1)
+                    bar.set_postfix(loss=f"{run:.3f}", **{p: f"{v:.3f}" for p, v in parts.items()})
+            if bar is not None:
+                bar.close()
+            vl = val_loss(net, vrgb, vtgt, weight)
+            _save_state(last, state(epoch + 1))
+            row = {
+                "epoch": epoch + 1,
+                "train_loss": run,
+                "val_loss": vl,
+                "minutes": (time.perf_counter() - t_start) / 60,
+            }
+            with open(log_path, "a") as f:
+                f.write(json.dumps(row) + "\n")
+            print(json.dumps(row), file=sys.stderr)
+    except KeyboardInterrupt:
+        # last.pt already holds the last complete epoch; a half epoch would leave the one-cycle
+        # schedule and the batch order out of step on resume, so it is not saved.
+        held = f"{last} holds epoch {epoch}" if epoch else "no epoch was complete"
+        print(f"interrupted: {held}; continue with --resume", file=sys.stderr)
+        raise
+    meta = {
+        "command": "python -m agents.crest.perception.train " + " ".join(sys.argv[1:]),
+        "commit": _commit(),
+        "data": str(data),
+        "data_seed": int(tr["seed"]),
+        "train_frames": len(rgb),
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "lr": lr,
+        "seed": seed,
+        "minutes": round((time.perf_counter() - t_start) / 60, 1),
+    }
+    det = Detector(net, meta)
+    det.save(out)
+    return det
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI (see the module docstring)."""
+    p = argparse.ArgumentParser(
+        prog="python -m agents.crest.perception.train", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--data", default="runs/perception/data64", help="folder of train/val .npz")
+    p.add_argument("--out", default="models/perception/detector64.pt", help="detector file")
+    p.add_argument("--work", default="runs/perception", help="folder of last.pt and log.jsonl")
+    p.add_argument("--epochs", type=int, default=12)
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--lr", type=float, default=3e-3)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--resume", action="store_true", help="continue from WORK/last.pt")
+    args = p.parse_args(argv)
+    for name in ("epochs", "batch_size", "threads"):
+        if getattr(args, name) < 1:
+            p.error(f"--{name.replace('_', '-')} must be >= 1")
+    try:
+        train(
+            args.data,
+            args.out,
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            lr=args.lr,
+            seed=args.seed,
+            threads=args.threads,
+            work=args.work,
+            resume=args.resume,
+        )
+    except (FileNotFoundError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
