@@ -72,7 +72,8 @@ def test_resume_restores_weights_adam_state_rng_and_counters(tmp_path):
                     i,
                     name,
                 )
-        assert float(saved["state"][0]["step"]) == 1.0  # one update of one minibatch
+        # One update of one minibatch (the quick preset's frozen CNN has no Adam state).
+        assert {float(s["step"]) for s in saved["state"].values()} == {1.0}
 
         # RNG streams: torch, numpy's Generator and `random` continue the checkpoint's.
         rng = doc["rng"]

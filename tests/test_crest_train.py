@@ -67,6 +67,20 @@ def test_presets_are_frozen_and_the_cli_overrides_them():
         presets.resolve("quick", {"variant": "nope"})
 
 
+def test_cpu_preset_is_the_whole_benchmark_with_the_quick_network(capsys):
+    from mjnav.catalog import resolve_scenes, scene_names
+
+    cpu = presets.CPU
+    assert cpu.scenes == "train" and cpu.pin_scenes and not presets.QUICK.pin_scenes
+    assert len(resolve_scenes(cpu.scenes)) == len(scene_names("train")) == 80
+    assert cpu.model == presets.QUICK.model and cpu.total_steps == 2_000_000
+    assert cpu.eval_max_steps is None  # the periodic eval at the env's own limits
+    # The CPU presets' global feature is the shipped detector's backbone, frozen.
+    assert cpu.model["freeze_backbone"] and (ROOT / cpu.model["backbone_weights"]).is_file()
+    assert train.main(["--preset", "cpu", "--out", "x", "--print-config"]) == 0
+    assert json.loads(capsys.readouterr().out)["pin_scenes"] is True
+
+
 def dataclasses_error() -> type[Exception]:
     import dataclasses
 
@@ -276,3 +290,16 @@ def test_torchrun_two_processes_train_data_parallel(tmp_path):
     # 2 ranks x 1 env x 8 steps per update: 16 steps per update over all ranks.
     assert doc["step"] == 48 and doc["update"] == 3
     assert [int(r["step"]) for r in _log_rows(out)] == [16, 32, 48]
+
+
+def test_exported_checkpoint_evaluates_but_does_not_resume(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train.main([*TINY, "--out", str(out), "--total-steps", "16"]) == 0
+    shipped = ckpt.export(out / "last.pt", tmp_path / "ship.pt", {"command": "test"})
+    doc = ckpt.load(shipped)
+    assert "optimizer" not in doc and "rng" not in doc and doc["meta"] == {"command": "test"}
+    assert shipped.stat().st_size < (out / "last.pt").stat().st_size
+    ev = ["--checkpoint", str(shipped), "--episodes", "1", "--max-steps", "3", "--quiet"]
+    assert evaluate.main(ev) == 0
+    assert train.main([*TINY, "--out", str(tmp_path / "r2"), "--resume", str(shipped)]) == 2
+    assert "cannot be resumed" in capsys.readouterr().err

@@ -91,6 +91,30 @@ def load(path: str | os.PathLike[str], map_location: str | torch.device = "cpu")
     return doc
 
 
+#: What ``export`` keeps: enough to evaluate, record and fine-tune from (not to ``--resume``).
+_EXPORTED = (*_REQUIRED, "step", "update", "episodes", "best_val", "elapsed_s", "world_size")
+
+
+def export(
+    src: str | os.PathLike[str], dst: str | os.PathLike[str], meta: dict[str, Any] | None = None
+) -> Path:
+    """Write a shippable copy of a checkpoint: weights and configs only, no optimiser or RNG
+    state (``mjnav eval`` and ``mjnav record --agent checkpoint:`` read it like any other).
+
+    Args:
+        src: A ``last.pt`` or ``best.pt``.
+        dst: The file to write (atomically).
+        meta: How it was made (command, commit, budget), stored under ``"meta"``.
+
+    Raises:
+        CheckpointError: ``src`` is not a readable checkpoint.
+    """
+    doc = load(src)
+    out = {k: doc[k] for k in _EXPORTED if k in doc and k not in ("format", "version")}
+    out["meta"] = dict(meta or {})
+    return save(dst, out)
+
+
 def model_config(doc: dict[str, Any]) -> CrestConfig:
     """The ``CrestConfig`` stored in a checkpoint.
 

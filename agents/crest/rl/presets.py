@@ -17,12 +17,18 @@ from agents.crest.model.factory import VARIANTS
 #: train scenes): the ``quick`` preset learns on these.
 QUICK_SCENES: tuple[str, ...] = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01")
 
+#: The detector whose backbone is the CPU presets' frozen global-feature CNN (issue 14).
+DETECTOR = "models/perception/detector64.pt"
+
 #: Model overrides of the ``quick`` preset: light CNN, one layer, narrow tokens, one LSTM layer.
-#: About 2 M parameters and ~2 ms per sample forward+backward at 64 px on this CPU, 15x cheaper
-#: than the paper's network.
+#: About 2 M parameters. The CNN is the shipped detector's backbone, frozen, as the paper's
+#: global feature is a frozen pretrained ResNet18: the rollout stores its maps and the PPO
+#: epochs skip it (update 3.2-3.6 against 4.9-6.2 ms per sample learning the CNN by RL).
 QUICK_MODEL: dict[str, Any] = {
     "target_shortcut": 64,
     "backbone": "light",
+    "backbone_weights": DETECTOR,
+    "freeze_backbone": True,
     "num_layers": 1,
     "d_model": 64,
     "nhead": 4,
@@ -227,7 +233,7 @@ QUICK = TrainConfig(
     num_envs=8,
     envs_per_worker=4,
     rollout_steps=64,
-    total_steps=80_000,
+    total_steps=120_000,
     total_episodes=None,
     lr=1e-3,
     lr_decay=True,

@@ -107,6 +107,7 @@ class Trainer:
         self.np_rng = np.random.default_rng(rank_seed)
 
         self.envs = make_vec_env(cfg, self.scene_names)
+        self.num_workers = len(self.envs.workers)  # for the profile (closed envs have none)
         try:
             self.policy = make_policy(
                 cfg.variant,
@@ -142,6 +143,11 @@ class Trainer:
 
     # ------------------------------------------------------------------ checkpoints
     def _restore(self, doc: dict[str, Any]) -> None:
+        if "optimizer" not in doc:
+            raise ckpt.CheckpointError(
+                "this checkpoint holds weights only (an exported one, e.g. under "
+                "models/checkpoints/): it cannot be resumed; resume from the run's last.pt"
+            )
         try:
             self.policy.load_state_dict(doc["model"])
             self.optimizer.load_state_dict(doc["optimizer"])
@@ -517,7 +523,7 @@ class Trainer:
             "wall_s": wall,
             "seconds": {**tm, "other": max(0.0, wall - train_loop)},
             "num_envs": self.cfg.num_envs,
-            "env_workers": len(getattr(self.envs, "workers", [])),
+            "env_workers": self.num_workers,
             "torch_threads": torch.get_num_threads(),
             "prev_action_input": self.policy.config.prev_action_input,
         }

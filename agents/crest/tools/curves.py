@@ -1,4 +1,6 @@
-"""``python -m agents.crest.tools.curves RUN ...``: learning curves from ``log.csv`` as Markdown."""
+"""``python -m agents.crest.tools.curves RUN ...``: learning curves from ``log.csv`` as a
+Markdown table, and with ``--png OUT`` as a picture (training success, return and val SR against
+env steps, one line per run; needs matplotlib, in the ``agent`` extra)."""
 
 from __future__ import annotations
 
@@ -46,6 +48,47 @@ def _f(v: float, d: int = 3) -> str:
     return "-" if math.isnan(v) else f"{v:.{d}f}"
 
 
+def plot(runs: dict[str, list[dict[str, float]]], out: str | Path, title: str = "") -> Path:
+    """Write a PNG of three panels (training success of the last 100 episodes, mean return,
+    val SR) against env steps, one line per run; written atomically.
+
+    Args:
+        runs: Run label -> ``read_log`` rows.
+        out: The PNG to write.
+        title: Figure title.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")  # headless
+    import matplotlib.pyplot as plt
+
+    from mjnav.fileio import atomic_write
+
+    panels = (
+        ("success", "training success (last 100 episodes)"),
+        ("reward", "training return (last 100 episodes)"),
+        ("val_success", "val SR (periodic eval)"),
+    )
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
+    for ax, (key, label) in zip(axes, panels, strict=True):
+        for name, rows in runs.items():
+            pts = [(r["step"], r[key]) for r in rows if not math.isnan(r.get(key, math.nan))]
+            if pts:
+                xs, ys = zip(*pts, strict=True)
+                ax.plot(xs, ys, marker="o" if key == "val_success" else None, ms=3, label=name)
+        ax.set_xlabel("env steps")
+        ax.set_title(label)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_write(out, "wb") as f:
+        fig.savefig(f, format="png", dpi=110)
+    plt.close(fig)
+    return Path(out)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print a Markdown table: steps x (train SR of the last 100 episodes, return, val SR)."""
     p = argparse.ArgumentParser(
@@ -53,7 +96,19 @@ def main(argv: list[str] | None = None) -> int:
     )
     p.add_argument("runs", nargs="+", help="run folders (with log.csv)")
     p.add_argument("--every", type=int, default=10_000, help="step interval (default 10000)")
+    p.add_argument("--png", default=None, help="also draw the curves into this PNG")
+    p.add_argument("--labels", default=None, help="comma-separated run labels for the PNG")
+    p.add_argument("--title", default="", help="title of the PNG")
     args = p.parse_args(argv)
+    if args.png:
+        labels = args.labels.split(",") if args.labels else [Path(r).name for r in args.runs]
+        if len(labels) != len(args.runs):
+            p.error(f"--labels has {len(labels)} names for {len(args.runs)} runs")
+        plot(
+            {lab: read_log(r) for lab, r in zip(labels, args.runs, strict=True)},
+            args.png,
+            args.title,
+        )
     curves = {Path(r).name: dict(at_steps(read_log(r), args.every)) for r in args.runs}
     steps = sorted({s for c in curves.values() for s in c})
     head = "| steps | " + " | ".join(f"{n} SR / return / val SR" for n in curves) + " |"
