@@ -214,6 +214,9 @@ def test_training_with_a_learned_detector_travels_with_the_checkpoint(tmp_path, 
     _detector(seed=1).save(det_path)
     with pytest.raises(ValueError, match="not the file this checkpoint was trained with"):
         load_agent(out / "last.pt")
+    resume = [*TINY_TRAIN_ARGV, "--out", str(out), "--resume", "--total-steps", "48"]
+    assert train.main(resume) == 2
+    assert "not the file this checkpoint was trained with" in capsys.readouterr().err
     bad = [*TINY_TRAIN_ARGV, "--out", str(tmp_path / "r2"), "--perception", "nope.pt"]
     assert train.main(bad) == 2
     assert "no such detector file" in capsys.readouterr().err
@@ -246,6 +249,10 @@ def test_detector_training_writes_a_loadable_file_and_resumes(tmp_path, frames, 
     assert back.meta["train_frames"] == 6 and back.config.image_size == 32
     for k, v in det.net.state_dict().items():
         assert torch.equal(back.net.state_dict()[k], v), k
+    # The interrupted and resumed run ends where one uninterrupted run ends.
+    whole = det_train.train(data, tmp_path / "whole.pt", **{**kw, "work": tmp_path / "w2"})
+    for k, v in whole.net.state_dict().items():
+        assert torch.equal(det.net.state_dict()[k], v), k
 
 
 def test_average_precision_and_objectnav_rates_on_known_cases(frames):

@@ -166,13 +166,12 @@ def test_precomputed_frozen_cnn_maps_give_the_same_numbers(mask_stage):
     torch.manual_seed(1)
     got = policy.evaluate_actions(pre, state, starts, actions)
     for a, b in zip(ref, got, strict=True):
-        torch.testing.assert_close(a, b, **TOL)
+        assert torch.equal(a, b)  # the same operations on the same numbers
     # One step (act) on a precomputed batch matches too; a trainable CNN precomputes nothing.
     policy.eval()
     one = {k: v[0] for k, v in obs.items()}
     r1 = policy.act(one, state, starts[0], deterministic=True)
     r2 = policy.act(policy.precompute(one), state, starts[0], deterministic=True)
-    torch.testing.assert_close(r1.value, r2.value, **TOL)
-    assert torch.equal(r1.action, r2.action)
+    assert torch.equal(r1.value, r2.value) and torch.equal(r1.action, r2.action)
     trainable = _policy("probs", 1)
     assert set(trainable.precompute(obs)) == set(obs)

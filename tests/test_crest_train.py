@@ -303,3 +303,9 @@ def test_exported_checkpoint_evaluates_but_does_not_resume(tmp_path, capsys):
     assert evaluate.main(ev) == 0
     assert train.main([*TINY, "--out", str(tmp_path / "r2"), "--resume", str(shipped)]) == 2
     assert "cannot be resumed" in capsys.readouterr().err
+    from agents.crest.tools import export
+
+    assert export.main([str(out / "last.pt"), str(tmp_path / "cli.pt"), "--note", "n"]) == 0
+    meta = ckpt.load(tmp_path / "cli.pt")["meta"]
+    assert meta["step"] == 16 and meta["note"] == "n" and meta["commit"]
+    assert export.main([str(tmp_path / "nope.pt"), str(tmp_path / "x.pt")]) == 2

@@ -3,7 +3,9 @@
 Always: contact sheets of one scene per kind, and the oracle and random agents on the first val
 episodes (the reference rows of the paper's Table 1). With the ``viz`` extra: those episodes
 recorded to ``episodes.rrd``. With the ``agent`` extra: a short training run of the quick preset,
-its evaluation, and its episodes recorded too.
+its evaluation, and its episodes recorded too; then the agent shipped in
+``models/checkpoints/`` (a source checkout): its stored test-list row and two recorded episodes
+on unseen val scenes.
 """
 
 from __future__ import annotations
@@ -34,13 +36,13 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     report: list[str] = ["# mjnav demo", ""]
-    print("[1/4] contact sheets of one scene per kind")
+    print("[1/5] contact sheets of one scene per kind")
     for name in DEMO_SCENES:
         path = contact_sheet(name, out / "scenes" / f"{name}.png")
         report.append(f"- scene {name}: {path}")
         print(f"      {path}")
 
-    print(f"[2/4] oracle and random agents on {episodes} val episodes")
+    print(f"[2/5] oracle and random agents on {episodes} val episodes")
     eps = spread(load("val"), episodes)
     env = gym.make(ENV_ID, scenes="val", observations=("rgb", "target"), render_size=96)
     rows = {}
@@ -57,7 +59,7 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
     has_viz = importlib.util.find_spec("rerun") is not None and importlib.util.find_spec("viz")
     if has_viz:
         print(
-            f"[3/4] recording 2 oracle and 2 random episodes (optimal length >= {MIN_OPTIMAL}) "
+            f"[3/5] recording 2 oracle and 2 random episodes (optimal length >= {MIN_OPTIMAL}) "
             "to Rerun"
         )
         from mjnav.commands.record import record
@@ -78,11 +80,11 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
         ]
         print(f"      open with: rerun {out / 'episodes.rrd'}   (random agent: rerun {rrd})")
     else:
-        print("[3/4] skipped Rerun recordings (pip install 'mjnav[viz]')")
+        print("[3/5] skipped Rerun recordings (pip install 'mjnav[viz]')")
 
     has_agent = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("agents")
     if train_minutes > 0 and has_agent:
-        print(f"[4/4] training CResT's quick preset for {train_minutes:g} min, then evaluating it")
+        print(f"[4/5] training CResT's quick preset for {train_minutes:g} min, then evaluating it")
         from agents.crest.train import quick_demo
 
         ckpt = quick_demo(out / "crest_quick", minutes=train_minutes, quiet=True)
@@ -103,15 +105,51 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
             report.append(f"its episodes: rerun {rrd}")
             print(f"      its episodes: rerun {rrd}")
     elif train_minutes <= 0:
-        print("[4/4] skipped training (--train-minutes 0)")
+        print("[4/5] skipped training (--train-minutes 0)")
     else:
-        print("[4/4] skipped training (pip install 'mjnav[agent]')")
+        print("[4/5] skipped training (pip install 'mjnav[agent]')")
+
+    if has_agent:
+        report += _shipped_agent(out, bool(has_viz))
+    else:
+        print("[5/5] skipped the shipped agent (pip install 'mjnav[agent]')")
 
     report += ["", f"Took {time.perf_counter() - t0:.0f} s."]
     (out / "summary.md").write_text("\n".join(report) + "\n")
     (out / "reference.json").write_text(json.dumps(rows, indent=1))
     print(f"summary: {out / 'summary.md'}")
     return 0
+
+
+#: The agent shipped in the repository (issue 13): trained with the ``cpu`` preset on all 80
+#: train scenes; its test-list row is stored beside it (``mjnav eval ... --split test``).
+SHIPPED = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "crest_cpu.pt"
+SHIPPED_TEST = SHIPPED.with_name("crest_cpu_test.json")
+
+
+def _shipped_agent(out: Path, has_viz: bool) -> list[str]:
+    """Record the shipped agent's episodes (optimal length >= 5) and print its test row."""
+    if not SHIPPED.is_file():
+        print(f"[5/5] no shipped agent at {SHIPPED} (a source checkout has it)")
+        return []
+    lines = ["", f"Shipped agent: {SHIPPED}"]
+    print(f"[5/5] the shipped agent {SHIPPED.name}: its test-list row, and 2 recorded episodes")
+    if SHIPPED_TEST.is_file():
+        from agents.crest.evaluate import format_result
+
+        table = format_result(json.loads(SHIPPED_TEST.read_text()))
+        print(table)
+        lines += ["", "```", table, "```"]
+    if has_viz:
+        from mjnav.commands.record import record
+
+        rrd = out / "crest_shipped.rrd"
+        done = record(rrd, scenes="val", agent=f"checkpoint:{SHIPPED}", episodes=2, size=128,
+                      min_optimal=MIN_OPTIMAL, quiet=True)  # fmt: skip
+        print(done, file=sys.stderr)
+        lines.append(f"its episodes on unseen val scenes: rerun {rrd}")
+        print(f"      its episodes: rerun {rrd}")
+    return lines
 
 
 #: The quick run's evaluation: greedy, 40 episodes of its training scenes, 50 steps each.

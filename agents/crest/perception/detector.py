@@ -126,10 +126,10 @@ class Detector:
             raise ValueError(f"{path} is not a readable detector file: {err}") from err
         if not isinstance(doc, dict) or doc.get("format") != FORMAT:
             raise ValueError(f"{path} is not a detector file (format {FORMAT!r})")
-        net = DetectorNet(DetectorConfig(**doc["config"]))
         try:
+            net = DetectorNet(DetectorConfig(**doc["config"]))
             net.load_state_dict(doc["state_dict"])
-        except RuntimeError as err:
+        except (TypeError, KeyError, RuntimeError) as err:
             raise ValueError(f"{path}: weights do not fit its config: {err}") from err
         return cls(net, doc.get("meta"))
 

@@ -170,11 +170,12 @@ def train(
         if not last.is_file():
             raise FileNotFoundError(f"--resume: no {last}")
         st = torch.load(last, map_location="cpu", weights_only=True)
-        if int(st.get("epochs", -1)) != epochs or int(st.get("batch_size", -1)) != batch_size:
+        run = {"epochs": epochs, "batch_size": batch_size, "lr": lr, "seed": seed}
+        if {k: st.get(k) for k in run} != run:
             raise ValueError(
-                f"--resume continues the run in {last} (epochs={st.get('epochs')}, "
-                f"batch_size={st.get('batch_size')}): give the same values, or start afresh "
-                "in another --work"
+                f"--resume continues the run in {last} "
+                f"({', '.join(f'{k}={st.get(k)}' for k in run)}): give the same values, or "
+                "start afresh in another --work"
             )
         net.load_state_dict(st["net"])
         opt.load_state_dict(st["opt"])
@@ -192,6 +193,8 @@ def train(
             "epoch": epoch,
             "epochs": epochs,
             "batch_size": batch_size,
+            "lr": lr,
+            "seed": seed,
         }
 
     net.train()

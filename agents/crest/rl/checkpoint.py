@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import random
@@ -139,7 +140,10 @@ def build_from_checkpoint(
     Raises:
         CheckpointError: the weights do not match the network (shapes or names differ).
     """
-    policy = build_policy(model_config(doc), observation_space, action_space, doc["variant"])
+    # The checkpoint holds every weight: the backbone file it started from is not needed (and
+    # may be absent where the checkpoint is used, e.g. outside a source checkout).
+    config = dataclasses.replace(model_config(doc), backbone_weights=None)
+    policy = build_policy(config, observation_space, action_space, doc["variant"])
     try:
         policy.load_state_dict(doc["model"])
     except RuntimeError as err:

@@ -20,15 +20,11 @@ OBSERVATIONS: tuple[str, ...] = ("rgb", "target", "detections")
 
 
 @functools.lru_cache(maxsize=2)
-def _process_detector(path: str) -> Any:
-    """One learned detector per worker process, shared by its envs (one torch thread: the
-    process steps its envs in turn, and the other cores belong to the other workers)."""
-    import torch
+def _process_detector(path: str, sha256: str | None) -> Any:
+    """One learned detector per process, shared by its envs (hash-checked when given)."""
+    from agents.crest.perception.wrapper import load_perception
 
-    from agents.crest.perception.detector import Detector
-
-    torch.set_num_threads(1)
-    return Detector.load(path)
+    return load_perception(path, sha256)
 
 
 def _make_env(
@@ -40,6 +36,7 @@ def _make_env(
     perception: str = "gt",
     index: int = 0,
     pin: int = 0,
+    perception_sha256: str | None = None,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
 
@@ -72,7 +69,11 @@ def _make_env(
     if learned:
         from agents.crest.perception.wrapper import LearnedDetections
 
-        env = LearnedDetections(env, _process_detector(perception))
+        if worker:  # a worker steps its envs in turn; the other cores are the other workers'
+            import torch
+
+            torch.set_num_threads(1)
+        env = LearnedDetections(env, _process_detector(perception, perception_sha256))
     return env
 
 
@@ -396,25 +397,35 @@ def _worker_entry(
 def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv:
     """``num_envs`` envs in ``ceil(num_envs / envs_per_worker)`` spawn processes (``async``), or
     all in this process (``sync``), resetting in the same step."""
-    from agents.crest.perception.wrapper import load_perception, with_detector_space
+    from agents.crest.perception.wrapper import (
+        file_sha256,
+        load_perception,
+        resolve_path,
+        with_detector_space,
+    )
     from mjnav import Action
     from mjnav.observations import observation_space
 
     # Keep every training scene compiled when there are few (the quick preset): a scene switch
     # costs ~0.2 s; with the full 80 scenes the env's default LRU of 4 applies.
     cache = len(scene_names) if len(scene_names) <= 8 else 4
+    detector = load_perception(cfg.perception)
+    # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
+    path, sha = cfg.perception, None
+    if detector is not None:
+        path = str(resolve_path(cfg.perception).resolve())
+        sha = file_sha256(path)
     fn = functools.partial(
         _make_env,
         list(scene_names),
         cfg.render_size,
         cfg.max_episode_steps,
         cache,
-        perception=cfg.perception,
+        perception=path,
         pin=cfg.num_envs if cfg.pin_scenes else 0,
+        perception_sha256=sha,
     )
-    space = with_detector_space(
-        observation_space(OBSERVATIONS, cfg.render_size), load_perception(cfg.perception)
-    )
+    space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector)
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
         fn,

@@ -100,7 +100,9 @@ class Trainer:
         self.scene_names = resolve_scenes(cfg.scenes)
         # A learned detector (cfg.perception a path) runs inside the env workers; this copy
         # serves the periodic eval and the recordings, and its hash goes into checkpoints.
-        self.detector = load_perception(cfg.perception)
+        saved_sha = None if doc is None else doc.get("env", {}).get("perception_sha256")
+        self.detector = load_perception(cfg.perception, saved_sha)  # resume: the same file
+        self.perception = perception_record(cfg.perception)
         rank_seed = cfg.seed + 1000 * self.d.rank
         torch.manual_seed(rank_seed)
         random.seed(rank_seed)
@@ -145,8 +147,9 @@ class Trainer:
     def _restore(self, doc: dict[str, Any]) -> None:
         if "optimizer" not in doc:
             raise ckpt.CheckpointError(
-                "this checkpoint holds weights only (an exported one, e.g. under "
-                "models/checkpoints/): it cannot be resumed; resume from the run's last.pt"
+                "this checkpoint holds weights only (made by python -m agents.crest.tools.export, "
+                "e.g. under models/checkpoints/): it cannot be resumed; resume from the run's "
+                "last.pt"
             )
         try:
             self.policy.load_state_dict(doc["model"])
@@ -181,7 +184,7 @@ class Trainer:
             "env": {
                 "render_size": self.cfg.render_size,
                 "observations": list(OBSERVATIONS),
-                **perception_record(self.cfg.perception),
+                **self.perception,
                 "scenes": list(self.scene_names),
                 "max_episode_steps": self.cfg.max_episode_steps,
             },
