@@ -94,3 +94,6 @@ def test_demo_in_a_tiny_configuration(tmp_path):
         assert len(data["/episodes/success"]["step"]) == 2  # two episodes each
     oracle = read_rrd(out / "episodes.rrd")
     assert [s[0] for s in oracle["/episodes/success"]["Scalars:scalars"]] == [1.0, 1.0]
+    # The shipped agent: its stored test row in the summary, two recorded episodes.
+    assert "Shipped agent" in summary and "split test, 1000 episodes" in summary
+    assert len(read_rrd(out / "crest_shipped.rrd")["/episodes/success"]["step"]) == 2

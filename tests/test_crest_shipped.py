@@ -16,7 +16,7 @@ from agents.crest.perception import evaluate as det_eval  # noqa: E402
 from agents.crest.rl import checkpoint as ckpt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-AGENT = ROOT / "models" / "checkpoints" / "crest_cpu.pt"
+AGENT = ROOT / "models" / "checkpoints" / "crest.pt"
 DETECTOR = ROOT / "models" / "perception" / "detector64.pt"
 #: The random agent's SR on the full val list at the env's step limits (docs/results.md,
 #: issue 13's table).
@@ -32,7 +32,7 @@ def test_shipped_agent_is_weights_only_small_and_beats_random_3x_on_val():
     assert result["episodes"] == 40
     assert result["success"] >= 3 * RANDOM_VAL_SR, result["success"]
     # The stored test row the demo prints is this checkpoint's.
-    test = json.loads(AGENT.with_name("crest_cpu_test.json").read_text())
+    test = json.loads(AGENT.with_name("crest_test.json").read_text())
     assert test["split"] == "test" and test["episodes"] == 1000
     assert Path(test["checkpoint"]).name == AGENT.name
 

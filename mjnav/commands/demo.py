@@ -121,10 +121,10 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
     return 0
 
 
-#: The agent shipped in the repository (issue 13): trained with the ``cpu`` preset on all 80
-#: train scenes; its test-list row is stored beside it (``mjnav eval ... --split test``).
-SHIPPED = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "crest_cpu.pt"
-SHIPPED_TEST = SHIPPED.with_name("crest_cpu_test.json")
+#: The agent shipped in the repository (issue 13; how it was made: its ``meta`` and
+#: docs/results.md); its test-list row is stored beside it (``mjnav eval ... --split test``).
+SHIPPED = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "crest.pt"
+SHIPPED_TEST = SHIPPED.with_name("crest_test.json")
 
 
 def _shipped_agent(out: Path, has_viz: bool) -> list[str]:
