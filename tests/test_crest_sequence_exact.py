@@ -15,7 +15,7 @@ from agents.crest import RecurrentState, make_policy
 TOL = {"rtol": 0.0, "atol": 1e-5}
 
 
-def _policy(mode: str, lstm_layers: int):
+def _policy(mode: str, lstm_layers: int, **extra):
     torch.manual_seed(0)
     return make_policy(
         "crest",
@@ -30,6 +30,7 @@ def _policy(mode: str, lstm_layers: int):
         lstm_layers=lstm_layers,
         target_shortcut=16,
         prev_action_input=mode,
+        **extra,
     )
 
 
@@ -133,21 +134,8 @@ def test_fast_sequence_gradients_equal_the_reference_loop(mode):
 def test_precomputed_frozen_cnn_maps_give_the_same_numbers(mask_stage):
     """A frozen CNN's map stored by the rollout (``precompute``) instead of rgb: the PPO
     sequence evaluation is unchanged, Random Mask included (same torch seed)."""
-    torch.manual_seed(0)
     space = observation_space(32)
-    policy = make_policy(
-        "crest",
-        space,
-        action_space(),
-        backbone="light",
-        freeze_backbone=True,
-        num_layers=1,
-        d_model=32,
-        nhead=2,
-        dim_feedforward=32,
-        lstm_hidden=48,
-        mask_stage=mask_stage,
-    )
+    policy = _policy("probs", 1, freeze_backbone=True, mask_stage=mask_stage)
     policy.train()
     T, B = 6, 3
     obs = random_obs(space, (T, B), seed=4)

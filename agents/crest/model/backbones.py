@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import torch
 from torch import Tensor, nn
+
+from agents.crest.repo import repo_path
 
 
 def make_norm(kind: str, channels: int) -> nn.Module:
@@ -124,15 +124,6 @@ class LightCNN(nn.Module):
         return self.features(x)
 
 
-def _local_path(path: str) -> Path:
-    p = Path(path)
-    if not p.is_absolute() and not p.exists():
-        in_repo = Path(__file__).resolve().parents[3] / p
-        if in_repo.exists():
-            return in_repo
-    return p
-
-
 def build_backbone(name: str, norm: str, weights: str | None = None) -> nn.Module:
     """Build a backbone by name and optionally load local weights.
 
@@ -158,7 +149,7 @@ def build_backbone(name: str, norm: str, weights: str | None = None) -> nn.Modul
     else:
         raise ValueError(f"backbone must be one of ['resnet18', 'light'], got {name!r}")
     if weights is not None:
-        state = torch.load(_local_path(weights), map_location="cpu", weights_only=True)
+        state = torch.load(repo_path(weights), map_location="cpu", weights_only=True)
         if isinstance(state, dict) and state.get("format") == "mjnav-detector":
             state = {
                 k.removeprefix("backbone."): v

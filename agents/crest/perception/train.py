@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -32,6 +31,7 @@ from agents.crest.model.global_feature import rgb_to_input
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import Detector
 from agents.crest.perception.model import DetectorConfig, DetectorNet
+from agents.crest.repo import source_commit
 
 
 def targets(segmentation: np.ndarray, num_categories: int) -> Tensor:
@@ -78,16 +78,6 @@ def loss_fn(
     else:
         dice = full.new_zeros(())
     return ce + dice, {"ce": float(ce.detach()), "dice": float(dice.detach())}
-
-
-def _commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def _save_state(path: Path, payload: dict[str, Any]) -> None:
@@ -245,7 +235,7 @@ def train(
         raise
     meta = {
         "command": "python -m agents.crest.perception.train " + " ".join(sys.argv[1:]),
-        "commit": _commit(),
+        "commit": source_commit(),
         "data": str(data),
         "data_seed": int(tr["seed"]),
         "train_frames": len(rgb),

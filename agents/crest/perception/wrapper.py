@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import hashlib
 import os
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -20,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.crest.perception.detector import Detector
+from agents.crest.repo import repo_path
 
 #: The observation key of the appearance vectors (``CrestConfig.appearance_key``'s default).
 FEATURES_KEY = "detection_features"
@@ -49,7 +49,7 @@ def load_perception(spec: str, sha256: str | None = None) -> Detector | None:
     """
     if spec == GROUND_TRUTH:
         return None
-    path = resolve_path(spec)
+    path = repo_path(spec)
     if not path.is_file():
         raise FileNotFoundError(
             f"perception {spec!r}: no such detector file (use 'gt' or the path of a detector "
@@ -68,18 +68,7 @@ def perception_record(spec: str) -> dict[str, Any]:
     detector file, its SHA-256."""
     if spec == GROUND_TRUTH:
         return {"perception": GROUND_TRUTH}
-    return {"perception": spec, "perception_sha256": file_sha256(resolve_path(spec))}
-
-
-def resolve_path(spec: str) -> Path:
-    """A detector path as given, or relative to the repository (where ``models/`` lives) when
-    it is relative and absent from the working directory."""
-    path = Path(spec)
-    if not path.is_absolute() and not path.exists():
-        repo = Path(__file__).resolve().parents[3]
-        if (repo / path).exists():
-            return repo / path
-    return path
+    return {"perception": spec, "perception_sha256": file_sha256(repo_path(spec))}
 
 
 def perception_of(doc: dict[str, Any]) -> Detector | None:

@@ -400,9 +400,9 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     from agents.crest.perception.wrapper import (
         file_sha256,
         load_perception,
-        resolve_path,
         with_detector_space,
     )
+    from agents.crest.repo import repo_path
     from mjnav import Action
     from mjnav.observations import observation_space
 
@@ -413,7 +413,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
     path, sha = cfg.perception, None
     if detector is not None:
-        path = str(resolve_path(cfg.perception).resolve())
+        path = str(repo_path(cfg.perception).resolve())
         sha = file_sha256(path)
     fn = functools.partial(
         _make_env,

@@ -8,20 +8,10 @@ checkpoint:``, but ``--resume`` refuses it (resume from the run's ``last.pt``).
 from __future__ import annotations
 
 import argparse
-import subprocess
 import sys
 
+from agents.crest.repo import source_commit
 from agents.crest.rl import checkpoint as ckpt
-
-
-def _commit() -> str:
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=10
-        )
-        return out.stdout.strip() or "unknown"
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -35,7 +25,7 @@ def main(argv: list[str] | None = None) -> int:
         doc = ckpt.load(args.src)
         meta = {
             "source": args.src,
-            "commit": _commit(),
+            "commit": source_commit(),
             "step": int(doc.get("step", 0)),
             "train_config": doc["train_config"],
             "note": args.note,
