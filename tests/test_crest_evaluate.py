@@ -3,6 +3,7 @@ DONE probe's env parts (agents.crest.tools.probe_done)."""
 
 from __future__ import annotations
 
+import hashlib
 import json
 from dataclasses import dataclass
 
@@ -16,6 +17,7 @@ from crest_helpers import TINY_TRAIN_ARGV
 
 from agents.crest import evaluate, train
 from agents.crest.agent import load_agent
+from agents.crest.rl import checkpoint as ckpt
 from mjnav import ENV_ID
 from mjnav.episodes import spread
 
@@ -129,6 +131,9 @@ def test_checkpoint_eval_on_train_and_val(tiny_checkpoint, tmp_path):
         doc = json.loads(out.read_text())
         assert set(doc) >= KEYS and doc["episodes"] == 3
         assert all(r["episode_length"] <= 8 for r in doc["records"])
+        # the result names the exact weights and their step count
+        assert doc["checkpoint_sha256"] == hashlib.sha256(tiny_checkpoint.read_bytes()).hexdigest()
+        assert doc["step"] == ckpt.load(tiny_checkpoint)["step"] > 0
     train_scenes = {
         r["scene"] for r in json.loads((tmp_path / "train.json").read_text())["records"]
     }

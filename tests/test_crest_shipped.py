@@ -13,6 +13,7 @@ torch = pytest.importorskip("torch")
 from agents.crest.evaluate import evaluate  # noqa: E402
 from agents.crest.perception import Detector, dataset  # noqa: E402
 from agents.crest.perception import evaluate as det_eval  # noqa: E402
+from agents.crest.perception.wrapper import file_sha256  # noqa: E402
 from agents.crest.rl import checkpoint as ckpt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -35,6 +36,8 @@ def test_shipped_agent_is_weights_only_small_and_beats_random_3x_on_val():
     test = json.loads(AGENT.with_name("crest_test.json").read_text())
     assert test["split"] == "test" and test["episodes"] == 1000
     assert Path(test["checkpoint"]).name == AGENT.name
+    assert test["checkpoint_sha256"] == file_sha256(AGENT), "crest_test.json is another file's"
+    assert test["step"] == doc["step"]
 
 
 def test_shipped_detector_on_unseen_test_scene_frames():
@@ -55,3 +58,22 @@ def test_shipped_detector_on_unseen_test_scene_frames():
     assert rates["recall_at_success"] >= 0.7
     m, _ = det_eval.average_precision(rows, frames["detections"], 64)
     assert m >= 0.2
+
+
+def test_result_files_of_the_docs_tables_name_the_shipped_weights():
+    """docs/results/ holds one eval result per table row of docs/results.md; a row of a file in
+    models/ carries that file's hash, so a replaced checkpoint cannot keep a stale row."""
+    from agents.crest.tools import table
+
+    files = sorted((ROOT / "docs" / "results").glob("*.json"))
+    assert len(files) >= 8
+    for path in files:
+        _, result = table.load_row(str(path))
+        assert result["episodes"] == 1000 and len(result["records"]) == 1000, path.name
+        named = str(result.get("checkpoint") or "")
+        if named.startswith("models/") and (ROOT / named).is_file():
+            ckpt_path = ROOT / named
+            assert result["checkpoint_sha256"] == file_sha256(ckpt_path), path.name
+    shipped = json.loads((ROOT / "docs" / "results" / "test_crest_1299k.json").read_text())
+    stored = json.loads(AGENT.with_name("crest_test.json").read_text())
+    assert shipped["success"] == stored["success"] and shipped["records"] == stored["records"]

@@ -126,6 +126,19 @@ def test_lr_decays_linearly_over_the_step_budget(tmp_path):
         presets.resolve("quick", {"total_steps": None})
 
 
+def test_snapshots_keep_the_checkpoint_at_each_multiple_of_the_step_budget(tmp_path):
+    out = tmp_path / "snap"
+    argv = [*TINY, "--out", str(out), "--total-steps", "64", "--snapshot-every", "24"]
+    assert train.main(argv) == 0  # 16 steps per update: 16, 32 (passes 24), 48 (onto 48), 64
+    assert sorted(p.name for p in out.glob("step_*.pt")) == ["step_32.pt", "step_48.pt"]
+    for step in (32, 48):
+        doc = ckpt.load(out / f"step_{step}.pt")
+        assert doc["step"] == step and doc["update"] == step // 16 and "optimizer" in doc
+    assert presets.CPU.snapshot_every == 500_000 and presets.QUICK.snapshot_every == 0
+    with pytest.raises(ValueError, match="snapshot_every must be an int >= 0"):
+        presets.resolve("quick", {"snapshot_every": -1})
+
+
 def test_random_variant_is_refused_with_a_pointer_to_evaluate(tmp_path, capsys):
     assert train.main([*TINY, "--variant", "random", "--out", str(tmp_path / "r")]) == 2
     assert "--agent random" in capsys.readouterr().err

@@ -153,6 +153,7 @@ def evaluate(
     """
     import torch
 
+    from agents.crest.perception.wrapper import file_sha256
     from agents.crest.rl import checkpoint as ckpt
     from mjnav.metrics import summarize_by_kind
 
@@ -201,6 +202,9 @@ def evaluate(
         "name": name,
         "greedy": not sample,
         "checkpoint": checkpoint,
+        # Ties a stored result (e.g. models/checkpoints/crest_test.json) to the exact weights.
+        "checkpoint_sha256": file_sha256(checkpoint) if agent_kind == "checkpoint" else None,
+        "step": int(doc.get("step", 0)) if agent_kind == "checkpoint" else None,
         "max_steps": max_steps,
         "records": records,
     }

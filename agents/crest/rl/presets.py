@@ -109,6 +109,11 @@ class TrainConfig:
     max_grad_norm: float = _f(0.5, "gradient-norm clip (DD-PPO 0.5)")
     seed: int = _f(0, "seed of torch, numpy and the envs")
     checkpoint_every: int = _f(50, "write last.pt every this many updates")
+    snapshot_every: int = _f(
+        0,
+        "also keep the full checkpoint as step_N.pt when the run passes a multiple of this many "
+        "env steps (for comparisons at an equal budget, e.g. the ablations' 1 M); 0 = never",
+    )
     eval_every: int = _f(100, "val eval (keeps best.pt) every this many updates; 0 = never")
     eval_episodes: int = _f(40, "fixed val episodes of the periodic eval")
     eval_max_steps: int | None = _f(None, "step limit of the periodic eval (None: the env's)")
@@ -157,6 +162,7 @@ class TrainConfig:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
         for name in (
             "checkpoint_every",
+            "snapshot_every",
             "eval_every",
             "eval_episodes",
             "record_every",
@@ -263,6 +269,7 @@ CPU = dataclasses.replace(
     eval_episodes=40,
     eval_max_steps=None,
     checkpoint_every=50,
+    snapshot_every=500_000,
     record_every=200,
 )
 

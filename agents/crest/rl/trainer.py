@@ -77,6 +77,11 @@ def _raise_interrupt(signum: int, frame: Any) -> None:
     raise KeyboardInterrupt(f"signal {signum}")
 
 
+def _passed_multiple(before: int, after: int, every: int) -> bool:
+    """Whether the step count went past (or onto) a multiple of ``every`` (0: never)."""
+    return every > 0 and after // every > before // every
+
+
 class Trainer:
     """One rank's training loop (build with a resolved config; ``run()`` returns the exit code)."""
 
@@ -394,6 +399,7 @@ class Trainer:
                 )
                 self.window.extend(finished)
                 self.update_idx += 1
+                step_before = self.step
                 self.step += cfg.rollout_steps * N * world
                 sums = self.d.sum(
                     [
@@ -437,6 +443,8 @@ class Trainer:
                     c2 = clock()
                     if cfg.checkpoint_every and self.update_idx % cfg.checkpoint_every == 0:
                         self.save("last.pt", elapsed)
+                    if _passed_multiple(step_before, self.step, cfg.snapshot_every):
+                        self.save(f"step_{self.step}.pt", elapsed)
                     c3 = clock()
                     if cfg.record_every and self.update_idx % cfg.record_every == 0:
                         self.record(logs)

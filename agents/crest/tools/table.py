@@ -1,0 +1,140 @@
+"""``python -m agents.crest.tools.table NAME=RESULT.json ...``: eval results as a Markdown table.
+
+Each argument is a row: a name and a ``--json`` file written by ``mjnav eval`` (or
+``python -m agents.crest.evaluate``). The table has the paper's Table 1 columns (Success and
+SPL over all episodes and over those with an optimal length of at least 5) plus the mean
+distance to success (DTS), with one indented row per scene kind under each method
+(``--overall``: none; ``--kinds NAME``: under that row only). All files must come from one
+split and step limit, so that the rows compare; the tool refuses a mix. Writing the tables of
+``docs/results.md`` by hand from JSON invites typos: this prints them from the files instead
+(``docs/results/`` holds the files of its tables).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from collections.abc import Collection, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+KINDS = ("kitchen", "living_room", "bedroom", "bathroom")
+COLUMNS = (("success", "SR"), ("spl", "SPL"), ("success_l5", "L>=5 SR"), ("spl_l5", "L>=5 SPL"))
+
+
+class TableError(ValueError):
+    """An argument or a result file that cannot make a row."""
+
+
+def load_row(arg: str) -> tuple[str, dict[str, Any]]:
+    """Parse ``NAME=PATH`` (or a bare PATH, named by its ``name`` field) and read the result."""
+    name, sep, path = arg.partition("=")
+    if not sep:
+        name, path = "", arg
+    p = Path(path)
+    if not p.is_file():
+        raise TableError(
+            f"{path}: no such result file (give NAME=RESULT.json from mjnav eval --json)"
+        )
+    try:
+        result = json.loads(p.read_text())
+    except json.JSONDecodeError as err:
+        raise TableError(f"{path}: not JSON ({err})") from None
+    missing = [k for k, _ in COLUMNS if k not in result] + [
+        k for k in ("dts", "episodes", "split") if k not in result
+    ]
+    if missing:
+        raise TableError(f"{path}: not an eval result (missing {', '.join(missing)})")
+    return name or str(result.get("name", p.stem)), result
+
+
+def format_markdown(
+    rows: Sequence[tuple[str, Mapping[str, Any]]],
+    *,
+    per_kind: bool | Collection[str] = True,
+    bold: str = "",
+) -> str:
+    """The rows as a Markdown table: SR, SPL, L>=5 SR, L>=5 SPL, DTS and the episode count.
+
+    Args:
+        rows: (name, result) pairs in display order.
+        per_kind: add one indented row per scene kind under each method (True), under none
+            (False), or under the methods of these names only.
+        bold: the name of a row to print in bold (e.g. the shipped agent).
+    """
+    split, limit = _common(rows)
+    head = f"{split} list, {limit}, greedy"
+    lines = [
+        f"| {head} | " + " | ".join(c for _, c in COLUMNS) + " | DTS | episodes |",
+        "| --- |" + " ---: |" * (len(COLUMNS) + 2),
+    ]
+    for name, r in rows:
+        label = f"**{name}**" if name == bold else name
+        lines.append(_line(label, r))
+        if per_kind is True or (per_kind is not False and name in per_kind):
+            for kind in KINDS:
+                if kind in r.get("per_kind", {}):
+                    lines.append(_line(f"&nbsp;&nbsp;{kind}", r["per_kind"][kind]))
+    return "\n".join(lines)
+
+
+def _line(label: str, r: Mapping[str, Any]) -> str:
+    cells = [_f(r.get(k)) for k, _ in COLUMNS] + [_f(r.get("dts"), 2), str(r.get("episodes", "-"))]
+    return f"| {label} | " + " | ".join(cells) + " |"
+
+
+def _common(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> tuple[str, str]:
+    """The one split and step limit of all rows; a mix is an error (the rows would not compare)."""
+    if not rows:
+        raise TableError("no rows: give at least one NAME=RESULT.json")
+    splits = {r["split"] for _, r in rows}
+    limits = {r.get("max_steps") for _, r in rows}
+    counts = {r["episodes"] for _, r in rows}
+    if len(splits) > 1 or len(limits) > 1 or len(counts) > 1:
+        detail = ", ".join(
+            f"{n}: {r['split']}/{r['episodes']} eps/max_steps {r.get('max_steps')}" for n, r in rows
+        )
+        raise TableError(f"the rows come from different episode lists or limits ({detail})")
+    (limit,) = limits
+    return splits.pop(), f"{counts.pop()} episodes, " + (
+        "env step limits (100; 200 in living rooms)" if limit is None else f"{limit}-step limit"
+    )
+
+
+def _f(v: Any, digits: int = 3) -> str:
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return f"{v:.{digits}f}"
+
+
+def main(argv: list[str] | None = None) -> int:
+    """CLI (see the module docstring)."""
+    p = argparse.ArgumentParser(prog="python -m agents.crest.tools.table", description=__doc__)
+    p.add_argument("rows", nargs="+", metavar="NAME=RESULT.json", help="one row per eval result")
+    p.add_argument("--overall", action="store_true", help="no per-kind rows")
+    p.add_argument(
+        "--kinds",
+        action="append",
+        metavar="NAME",
+        help="per-kind rows only under the row of this name (repeatable; default: every row)",
+    )
+    p.add_argument("--bold", default="", help="the name of a row to print in bold")
+    args = p.parse_args(argv)
+    try:
+        rows = [load_row(a) for a in args.rows]
+        names = {n for n, _ in rows}
+        unknown = sorted(set(args.kinds or ()) - names)
+        if unknown:
+            raise TableError(f"--kinds names no row: {unknown}; the rows are {sorted(names)}")
+        per_kind: bool | set[str] = not args.overall if args.kinds is None else set(args.kinds)
+        print(format_markdown(rows, per_kind=per_kind, bold=args.bold))
+    except TableError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
