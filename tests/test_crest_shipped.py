@@ -13,7 +13,7 @@ torch = pytest.importorskip("torch")
 from agents.crest.evaluate import evaluate  # noqa: E402
 from agents.crest.perception import Detector, dataset  # noqa: E402
 from agents.crest.perception import evaluate as det_eval  # noqa: E402
-from agents.crest.perception.wrapper import file_sha256  # noqa: E402
+from agents.crest.repo import file_sha256  # noqa: E402
 from agents.crest.rl import checkpoint as ckpt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -139,6 +139,26 @@ def test_snapshots_keep_the_checkpoint_at_each_multiple_of_the_step_budget(tmp_p
         presets.resolve("quick", {"snapshot_every": -1})
 
 
+def test_stop_at_ends_the_run_early_without_changing_the_lr_schedule(tmp_path, capsys):
+    out = tmp_path / "stop"
+    argv = [*TINY, "--out", str(out), "--total-steps", "64", "--lr", "0.001"]
+    assert train.main([*argv, "--stop-at", "24"]) == 0  # 16 steps per update: stops at 32
+    assert "stopped at step 32 (--stop-at 24)" in capsys.readouterr().err
+    doc = ckpt.load(out / "last.pt")
+    assert doc["step"] == 32 and doc["train_config"]["total_steps"] == 64
+    # The schedule is the 64-step budget's, so the first half equals the full run's first half.
+    assert [float(r["lr"]) for r in _log_rows(out)] == pytest.approx([1e-3, 7.5e-4])
+    assert train.main(["--out", str(out), "--resume", "--quiet", "--stop-at", "16"]) == 2
+    assert "--stop-at 16 is not ahead of the checkpoint, which is at step 32" in (
+        capsys.readouterr().err
+    )
+    assert train.main(["--out", str(out), "--resume", "--quiet"]) == 0
+    assert [float(r["lr"]) for r in _log_rows(out)] == pytest.approx([1e-3, 7.5e-4, 5e-4, 2.5e-4])
+    assert ckpt.load(out / "last.pt")["step"] == 64
+    with pytest.raises(ValueError, match="stop_at must be a positive number of env steps"):
+        trainer.Trainer(presets.QUICK, tmp_path / "x", None, stop_at=0)
+
+
 def test_random_variant_is_refused_with_a_pointer_to_evaluate(tmp_path, capsys):
     assert train.main([*TINY, "--variant", "random", "--out", str(tmp_path / "r")]) == 2
     assert "--agent random" in capsys.readouterr().err

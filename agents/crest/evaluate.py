@@ -153,7 +153,7 @@ def evaluate(
     """
     import torch
 
-    from agents.crest.perception.wrapper import file_sha256
+    from agents.crest.repo import file_sha256
     from agents.crest.rl import checkpoint as ckpt
     from mjnav.metrics import summarize_by_kind
 

@@ -58,6 +58,16 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         "eval, logging, checkpoints) and, first, the vector env alone; writes OUT/profile.json",
     )
     p.add_argument(
+        "--stop-at",
+        type=int,
+        default=None,
+        metavar="STEP",
+        help="stop (saving last.pt) after the update that reaches STEP env steps, without "
+        "touching the budget: the learning rate still decays over --total-steps, so a run "
+        "stopped at 1 M of a 2 M schedule matches the 2 M run's checkpoint at 1 M; continue "
+        "later with --resume",
+    )
+    p.add_argument(
         "--print-config", action="store_true", help="print the resolved config as JSON and exit"
     )
     presets.add_config_arguments(p)
@@ -102,7 +112,14 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
         print(json.dumps(cfg.to_dict(), indent=2))
         return 0
     try:
-        trainer = Trainer(cfg, Path(args.out), doc, quiet=args.quiet, profile=args.profile)
+        trainer = Trainer(
+            cfg,
+            Path(args.out),
+            doc,
+            quiet=args.quiet,
+            profile=args.profile,
+            stop_at=args.stop_at,
+        )
     except (ValueError, FileNotFoundError, ckpt.CheckpointError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

@@ -10,7 +10,6 @@ checkpoint records the path and the file's SHA-256, so ``mjnav eval`` and ``mjna
 
 from __future__ import annotations
 
-import hashlib
 import os
 from typing import Any
 
@@ -19,21 +18,12 @@ import numpy as np
 from gymnasium import spaces
 
 from agents.crest.perception.detector import Detector
-from agents.crest.repo import repo_path
+from agents.crest.repo import file_sha256, repo_path
 
 #: The observation key of the appearance vectors (``CrestConfig.appearance_key``'s default).
 FEATURES_KEY = "detection_features"
 #: ``TrainConfig.perception`` for the env's ground-truth detector.
 GROUND_TRUTH = "gt"
-
-
-def file_sha256(path: str | os.PathLike[str]) -> str:
-    """Hex SHA-256 of a file (the identity of a detector a checkpoint was trained with)."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def load_perception(spec: str, sha256: str | None = None) -> Detector | None:

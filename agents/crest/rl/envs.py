@@ -397,12 +397,8 @@ def _worker_entry(
 def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv:
     """``num_envs`` envs in ``ceil(num_envs / envs_per_worker)`` spawn processes (``async``), or
     all in this process (``sync``), resetting in the same step."""
-    from agents.crest.perception.wrapper import (
-        file_sha256,
-        load_perception,
-        with_detector_space,
-    )
-    from agents.crest.repo import repo_path
+    from agents.crest.perception.wrapper import load_perception, with_detector_space
+    from agents.crest.repo import file_sha256, repo_path
     from mjnav import Action
     from mjnav.observations import observation_space
 

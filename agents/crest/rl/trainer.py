@@ -93,8 +93,13 @@ class Trainer:
         *,
         quiet: bool = False,
         profile: bool = False,
+        stop_at: int | None = None,
     ) -> None:
+        if stop_at is not None and (isinstance(stop_at, bool) or stop_at < 1):
+            raise ValueError(f"stop_at must be a positive number of env steps, got {stop_at!r}")
         self.cfg, self.out, self.quiet, self.profile = cfg, out, quiet, profile
+        #: Stop at this many env steps without ending the budget (``--stop-at``).
+        self.stop_at = stop_at
         self.timer: dict[str, float] = dict.fromkeys(PROFILE_PARTS, 0.0)
         self.d = DistInfo()
         self.device = select_device(cfg.device, self.d)
@@ -128,6 +133,11 @@ class Trainer:
             self.elapsed0 = 0.0
             if doc is not None:
                 self._restore(doc)
+            if stop_at is not None and stop_at <= self.step:
+                raise ValueError(
+                    f"--stop-at {stop_at} is not ahead of the checkpoint, which is at step "
+                    f"{self.step}: give a larger step, or leave --stop-at out"
+                )
         except BaseException:
             self.envs.close()
             raise
@@ -265,6 +275,7 @@ class Trainer:
 
     def _done(self, t_start: float) -> bool:
         stop = self.progress((time.perf_counter() - t_start) / 60.0) >= 1.0
+        stop = stop or (self.stop_at is not None and self.step >= self.stop_at)
         # Every rank must stop at the same update (their clocks differ).
         return bool(self.d.sum([float(stop)])[0] > 0)
 
@@ -508,7 +519,15 @@ class Trainer:
                     print(f"warning: {close.__qualname__} failed: {err}", file=sys.stderr)
         if self.is_main and self.profile and self.step > steps0:
             self._write_profile(env_sps, self.step - steps0, time.perf_counter() - t_start)
-        if self.is_main and status == 0:
+        minutes = (time.perf_counter() - t_start) / 60.0
+        stopped_early = self.stop_at is not None and self.step >= self.stop_at
+        if self.is_main and status == 0 and stopped_early and self.progress(minutes) < 1.0:
+            print(
+                f"stopped at step {self.step} (--stop-at {self.stop_at}), before the end of the "
+                f"budget; continue with: python -m agents.crest.train --out {out} --resume",
+                file=sys.stderr,
+            )
+        elif self.is_main and status == 0:
             print(
                 f"done: {self.step} steps, {self.episodes} episodes, "
                 f"best val SR {self.best_val['success']:.3f} -> {out}",
