@@ -17,7 +17,8 @@ from agents.crest.repo import file_sha256  # noqa: E402
 from agents.crest.rl import checkpoint as ckpt  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-AGENT = ROOT / "models" / "checkpoints" / "crest.pt"
+AGENT_NAME = "models/checkpoints/crest.pt"
+AGENT = ROOT / AGENT_NAME
 DETECTOR = ROOT / "models" / "perception" / "detector64.pt"
 #: The random agent's SR on the full val list at the env's step limits (docs/results.md,
 #: issue 13's table).
@@ -74,6 +75,10 @@ def test_result_files_of_the_docs_tables_name_the_shipped_weights():
         if named.startswith("models/") and (ROOT / named).is_file():
             ckpt_path = ROOT / named
             assert result["checkpoint_sha256"] == file_sha256(ckpt_path), path.name
-    shipped = json.loads((ROOT / "docs" / "results" / "test_crest_1299k.json").read_text())
+    # The docs' row of the shipped file on the test list is the one the demo prints.
+    rows = [json.loads(p.read_text()) for p in files]
+    shipped = [r for r in rows if r["split"] == "test" and r.get("checkpoint") == AGENT_NAME]
+    assert len(shipped) == 1, [r.get("checkpoint") for r in rows]
     stored = json.loads(AGENT.with_name("crest_test.json").read_text())
-    assert shipped["success"] == stored["success"] and shipped["records"] == stored["records"]
+    assert shipped[0]["success"] == stored["success"]
+    assert shipped[0]["records"] == stored["records"]

@@ -99,17 +99,30 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--png", default=None, help="also draw the curves into this PNG")
     p.add_argument("--labels", default=None, help="comma-separated run labels for the PNG")
     p.add_argument("--title", default="", help="title of the PNG")
+    p.add_argument(
+        "--max-step",
+        type=int,
+        default=None,
+        help="leave out log rows past this env step (to compare runs at a shared budget)",
+    )
     args = p.parse_args(argv)
+    if args.max_step is not None and args.max_step < 1:
+        p.error(f"--max-step must be a positive number of env steps, got {args.max_step}")
+    logs = {r: read_log(r) for r in args.runs}
+    if args.max_step is not None:
+        logs = {
+            r: [row for row in rows if row["step"] <= args.max_step] for r, rows in logs.items()
+        }
     if args.png:
         labels = args.labels.split(",") if args.labels else [Path(r).name for r in args.runs]
         if len(labels) != len(args.runs):
             p.error(f"--labels has {len(labels)} names for {len(args.runs)} runs")
         plot(
-            {lab: read_log(r) for lab, r in zip(labels, args.runs, strict=True)},
+            {lab: logs[r] for lab, r in zip(labels, args.runs, strict=True)},
             args.png,
             args.title,
         )
-    curves = {Path(r).name: dict(at_steps(read_log(r), args.every)) for r in args.runs}
+    curves = {Path(r).name: dict(at_steps(logs[r], args.every)) for r in args.runs}
     steps = sorted({s for c in curves.values() for s in c})
     head = "| steps | " + " | ".join(f"{n} SR / return / val SR" for n in curves) + " |"
     print(head)
