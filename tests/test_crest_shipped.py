@@ -68,15 +68,14 @@ def test_result_files_of_the_docs_tables_name_the_shipped_weights():
 
     files = sorted((ROOT / "docs" / "results").glob("*.json"))
     assert len(files) >= 8
-    for path in files:
-        _, result = table.load_row(str(path))
+    rows = [table.load_row(str(path))[1] for path in files]
+    for path, result in zip(files, rows, strict=True):
         assert result["episodes"] == 1000 and len(result["records"]) == 1000, path.name
         named = str(result.get("checkpoint") or "")
         if named.startswith("models/") and (ROOT / named).is_file():
             ckpt_path = ROOT / named
             assert result["checkpoint_sha256"] == file_sha256(ckpt_path), path.name
     # The docs' row of the shipped file on the test list is the one the demo prints.
-    rows = [json.loads(p.read_text()) for p in files]
     shipped = [r for r in rows if r["split"] == "test" and r.get("checkpoint") == AGENT_NAME]
     assert len(shipped) == 1, [r.get("checkpoint") for r in rows]
     stored = json.loads(AGENT.with_name("crest_test.json").read_text())

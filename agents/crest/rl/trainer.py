@@ -273,9 +273,13 @@ class Trainer:
             group["lr"] = lr
         return lr
 
+    def _reached_stop_at(self) -> bool:
+        """Whether the run has reached its ``--stop-at`` step (never without one)."""
+        return self.stop_at is not None and self.step >= self.stop_at
+
     def _done(self, t_start: float) -> bool:
         stop = self.progress((time.perf_counter() - t_start) / 60.0) >= 1.0
-        stop = stop or (self.stop_at is not None and self.step >= self.stop_at)
+        stop = stop or self._reached_stop_at()
         # Every rank must stop at the same update (their clocks differ).
         return bool(self.d.sum([float(stop)])[0] > 0)
 
@@ -520,8 +524,7 @@ class Trainer:
         if self.is_main and self.profile and self.step > steps0:
             self._write_profile(env_sps, self.step - steps0, time.perf_counter() - t_start)
         minutes = (time.perf_counter() - t_start) / 60.0
-        stopped_early = self.stop_at is not None and self.step >= self.stop_at
-        if self.is_main and status == 0 and stopped_early and self.progress(minutes) < 1.0:
+        if self.is_main and status == 0 and self._reached_stop_at() and self.progress(minutes) < 1:
             print(
                 f"stopped at step {self.step} (--stop-at {self.stop_at}), before the end of the "
                 f"budget; continue with: python -m agents.crest.train --out {out} --resume",
