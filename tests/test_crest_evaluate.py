@@ -77,10 +77,10 @@ def test_train_split_sample_is_fixed_and_uses_the_training_scenes():
         evaluate.episode_list("train", 4)
 
 
-def _reference_eval(agent: str, out) -> dict:
+def _reference_eval(agent: str, out, *extra: str) -> dict:
     """`mjnav eval --agent AGENT` on 4 val episodes; returns the JSON it wrote."""
     argv = ["--agent", agent, "--split", "val", "--episodes", "4", "--json", str(out), "--quiet"]
-    assert evaluate.main(argv) == 0
+    assert evaluate.main([*argv, *extra]) == 0
     return json.loads(out.read_text())
 
 
@@ -91,6 +91,14 @@ def test_oracle_eval_succeeds_everywhere_and_writes_the_json(tmp_path, capsys):
     assert set(doc) >= KEYS and doc["episodes"] == 4
     assert doc["success"] == 1.0 and doc["spl"] == pytest.approx(1.0)
     assert len(doc["per_kind"]) == 4 and len(doc["records"]) == 4
+
+
+def test_compact_json_is_one_line_with_the_same_document(tmp_path):
+    doc = _reference_eval("oracle", tmp_path / "a.json")
+    compact = tmp_path / "b.json"
+    assert _reference_eval("oracle", compact, "--compact") == doc
+    text = compact.read_text()
+    assert text.count("\n") == 1 and text.endswith("}\n") and ", " not in text
 
 
 def test_random_eval_json_keys(tmp_path):

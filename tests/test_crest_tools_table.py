@@ -56,6 +56,8 @@ def test_overall_only_or_kinds_under_named_rows(tmp_path, capsys):
     assert [line.split(" | ")[0] for line in out[2:4]] == ["| x", "| y"] and len(out) == 8
     assert table.main([f"x={a}", "--kinds", "z"]) == 2
     assert "--kinds names no row: ['z']" in capsys.readouterr().err
+    assert table.main([f"x={a}", "--bold", "z"]) == 2
+    assert "--bold names no row: 'z'; the rows are ['x']" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("other", [{"split": "test"}, {"max_steps": 50}], ids=["split", "limit"])

@@ -128,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
         unknown = sorted(set(args.kinds or ()) - names)
         if unknown:
             raise TableError(f"--kinds names no row: {unknown}; the rows are {sorted(names)}")
+        if args.bold and args.bold not in names:
+            raise TableError(f"--bold names no row: {args.bold!r}; the rows are {sorted(names)}")
         per_kind: bool | set[str] = not args.overall if args.kinds is None else set(args.kinds)
         print(format_markdown(rows, per_kind=per_kind, bold=args.bold))
     except TableError as err:
