@@ -218,3 +218,31 @@ def test_target_shortcut_on_savn_reads_the_detections():
     _fwd_bwd(policy, 64)
     with pytest.raises(ValueError, match="target_shortcut must be an int >= 0"):
         _light("crest", target_shortcut=-1)
+
+
+@pytest.mark.parametrize("variant", VARIANTS)
+def test_visual_pathway_is_what_feeds_the_lstm_and_its_stats_see_a_dead_one(variant):
+    """``visual_pathway`` of [T, B] observations equals the state part of ``encode`` of the
+    flattened batch; with the embedding's last layer cut, ``pathway_stats`` reports 0 live."""
+    from agents.crest.model.policy import pathway_stats
+
+    policy = _light(variant, num_layers=1).eval()
+    obs = random_obs(observation_space(64), (3, 2), seed=4)
+    with torch.no_grad():
+        tokens, emb = policy.visual_pathway(obs)
+        flat = {k: v.reshape(6, *v.shape[2:]) for k, v in obs.items()}
+        state = policy.encode(flat)[:, : emb.shape[1]]
+        assert tokens.shape[0] == emb.shape[0] == 6
+        assert torch.allclose(emb, state, atol=1e-6)
+        live = pathway_stats(tokens, emb)
+        assert 0.0 < live["live_units"] <= 1.0 and live["token_spread"] > 0.0
+        linears = [m for m in policy.head.state_embedding if isinstance(m, torch.nn.Linear)]
+        if not linears:  # savn: no state MLP, the tokens go to the LSTM as they are
+            assert torch.equal(emb, tokens.flatten(1))
+            return
+        last = linears[-1]
+        last.weight.zero_()
+        last.bias.fill_(-1.0)
+        dead = pathway_stats(*policy.visual_pathway(obs))
+    assert dead["live_units"] == 0.0 and dead["embedding_mean"] == 0.0
+    assert dead["token_spread"] == pytest.approx(live["token_spread"])  # the encoder is intact

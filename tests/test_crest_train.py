@@ -342,3 +342,29 @@ def test_exported_checkpoint_evaluates_but_does_not_resume(tmp_path, capsys):
     meta = ckpt.load(tmp_path / "cli.pt")["meta"]
     assert meta["step"] == 16 and meta["note"] == "n" and meta["commit"]
     assert export.main([str(tmp_path / "nope.pt"), str(tmp_path / "x.pt")]) == 2
+
+
+def test_val_evals_log_the_visual_pathway_and_a_blind_policy_is_warned_about(tmp_path, capsys):
+    """Each val eval adds ``live_units``/``token_spread`` to metrics.jsonl (not log.csv, whose
+    columns a resumed run keeps); a policy whose state embedding is dead gets one warning."""
+    argv = [*TINY, "--variant", "crest", "--out", str(tmp_path / "run"), "--eval-every", "1"]
+    argv += ["--total-steps", "32", "--eval-episodes", "2", "--eval-max-steps", "5"]
+    args = train.build_parser().parse_args(argv)
+    cfg, doc = train._resolve_config(args)
+    t = trainer.Trainer(cfg, tmp_path / "run", doc, quiet=True)
+    assert t.run() == 0
+    rows = [json.loads(line) for line in (tmp_path / "run" / "metrics.jsonl").open()]
+    evals = [r for r in rows if "val_success" in r and "live_units" in r]
+    assert len(evals) == 2 and all(0.0 < r["live_units"] <= 1.0 for r in evals)
+    assert "live_units" not in (tmp_path / "run" / "log.csv").read_text()
+    assert "blind" not in capsys.readouterr().err
+
+    blind = trainer.Trainer(cfg, tmp_path / "blind", None, quiet=True)
+    last = [m for m in blind.policy.head.state_embedding if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.fill_(-1.0)
+    assert blind.run() == 0
+    rows = [json.loads(line) for line in (tmp_path / "blind" / "metrics.jsonl").open()]
+    assert [r["live_units"] for r in rows if "live_units" in r] == [0.0, 0.0]
+    assert capsys.readouterr().err.count("the policy is blind") == 1

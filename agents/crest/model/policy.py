@@ -110,6 +110,19 @@ class CrestPolicy(RecurrentPolicy):
         row = det[torch.arange(det.shape[0], device=det.device), target]
         return torch.cat((feats, self.target_shortcut(row)), dim=-1)
 
+    def visual_pathway(self, obs: Mapping[str, Any]) -> tuple[Tensor, Tensor]:
+        """The encoder's tokens [N, n, d] and their state embedding [N, state_dim] for
+        observations [N, ...] or [T, B, ...] (flattened to N), in the current mode.
+
+        The state embedding is the only way what the agent sees reaches the LSTM (the target
+        shortcut and the previous action aside); ``pathway_stats`` says whether it still does.
+        """
+        tensors = self.obs_to_tensors(obs)
+        lead = tensors["target"].dim()
+        flat = {k: v.flatten(0, lead - 1) if lead > 1 else v for k, v in tensors.items()}
+        tokens = self.encoder(flat)
+        return tokens, self.head.embed_state(tokens)
+
     def forward_sequence(
         self,
         obs: Mapping[str, Any],
@@ -125,3 +138,33 @@ class CrestPolicy(RecurrentPolicy):
         es = self._episode_start(episode_start, (T, B))
         pa = None if prev_action is None else torch.as_tensor(prev_action, device=self.device)
         return self.head.unroll(feats, state, es, pa)
+
+
+def pathway_stats(tokens: Tensor, embedding: Tensor) -> dict[str, float]:
+    """The visual pathway's health over N observations (``CrestPolicy.visual_pathway``).
+
+    A policy whose pathway has died still acts, on the target shortcut and its memory, so a
+    dead pathway shows in no loss; these numbers show it.
+
+    Args:
+        tokens: The encoder's output [N, n, d].
+        embedding: The state embedding of those tokens [N, ...] (ReLU outputs).
+
+    Returns:
+        ``live_units`` (share of embedding outputs > 0 on at least one observation; 0: the
+        agent is blind, and no gradient reaches the encoder through the embedding),
+        ``token_spread`` (mean std of the tokens across observations over their mean |value|;
+        near 0: the tokens no longer depend on the input) and ``embedding_mean`` (mean
+        |embedding|).
+
+    Raises:
+        ValueError: fewer than 2 observations.
+    """
+    if tokens.shape[0] < 2:
+        raise ValueError(f"need at least 2 observations, got {tokens.shape[0]}")
+    flat_tok, flat_emb = tokens.detach().flatten(1), embedding.detach().flatten(1)
+    return {
+        "live_units": float((flat_emb > 0).any(0).float().mean()),
+        "token_spread": float(flat_tok.std(0).mean() / (flat_tok.abs().mean() + 1e-12)),
+        "embedding_mean": float(flat_emb.abs().mean()),
+    }

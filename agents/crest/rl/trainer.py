@@ -26,6 +26,7 @@ from torch import Tensor
 from agents.crest.agent import CrestAgent
 from agents.crest.evaluate import episode_list
 from agents.crest.model.factory import config_dict, make_policy
+from agents.crest.model.policy import pathway_stats
 from agents.crest.model.recurrent import RecurrentState
 from agents.crest.perception.wrapper import load_perception, perception_record
 from agents.crest.rl import checkpoint as ckpt
@@ -157,6 +158,7 @@ class Trainer:
         self.notes: list[str] = []
         self._eval_env = None
         self._val_episodes = None
+        self._warned_blind = False
 
     # ------------------------------------------------------------------ checkpoints
     def _restore(self, doc: dict[str, Any]) -> None:
@@ -450,6 +452,7 @@ class Trainer:
                     c0 = clock()
                     if cfg.eval_every and self.update_idx % cfg.eval_every == 0:
                         row.update(self._validate_and_keep_best(elapsed))
+                        row.update(self._pathway_health())
                     c1 = clock()
                     if self.profile:
                         row.update({f"prof_{k}_s": round(v, 4) for k, v in tm.items()})
@@ -568,6 +571,32 @@ class Trainer:
             lines.append(f"  {k:<18}{v:>9.2f} s {1e3 * v / local:>8.3f} ms/sample")
         print("\n".join(lines), file=sys.stderr)
         return prof
+
+    def _pathway_health(self) -> dict[str, float]:
+        """``live_units`` and ``token_spread`` of the visual pathway on the last rollout's
+        observations (``pathway_stats``; logged at each val eval to ``metrics.jsonl`` and
+        ``train.rrd``, not to ``log.csv``, whose columns a resumed run keeps). The first time no
+        unit is live it warns: the policy has gone blind, which no loss shows."""
+        pathway = getattr(self.policy, "visual_pathway", None)
+        if pathway is None:
+            return {}
+        training = self.policy.training
+        self.policy.eval()
+        try:
+            with torch.no_grad():
+                stats = pathway_stats(*pathway(self.storage.obs))
+        finally:
+            self.policy.train(training)
+        if stats["live_units"] == 0.0 and not self._warned_blind:
+            self._warned_blind = True
+            print(
+                f"\nwarning: at step {self.step} no unit of the state embedding is active on "
+                "the last rollout's observations: the policy is blind (it acts on the target "
+                "shortcut and its memory alone, and no gradient reaches its encoder); "
+                "docs/results.md, 'What the agents see, and what PPO sees'",
+                file=sys.stderr,
+            )
+        return {"live_units": stats["live_units"], "token_spread": stats["token_spread"]}
 
     def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
         s = self.validate()
