@@ -162,6 +162,7 @@ def measure(
         torch_threads=1,
         rollout_threads=None,
         seed=seed,
+        device="cpu",  # a GPU run's checkpoint is measured here too
     )
     os.environ.setdefault("MUJOCO_GL", "egl")
     with tempfile.TemporaryDirectory() as tmp:  # the trainer writes there only in run()
