@@ -4,6 +4,8 @@ sys.path)."""
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from gymnasium import spaces
 
@@ -102,3 +104,18 @@ def random_obs(space: spaces.Dict, batch: tuple[int, ...], seed: int = 0) -> dic
         else:
             out[key] = rng.standard_normal((*batch, *sub.shape)).astype(np.float32)
     return out
+
+
+def cut_state_embedding(policy: Any) -> bool:
+    """Blind ``policy`` in place as ``diagnose_policy --write-blind`` does: the state
+    embedding's last Linear gets weight 0 and bias -1, so its ReLU is 0 on every input.
+    Returns False (and changes nothing) where there is no state MLP (savn)."""
+    import torch
+
+    linears = [m for m in policy.head.state_embedding if isinstance(m, torch.nn.Linear)]
+    if not linears:
+        return False
+    with torch.no_grad():
+        linears[-1].weight.zero_()
+        linears[-1].bias.fill_(-1.0)
+    return True

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-from crest_helpers import action_space, observation_space, random_obs
+from crest_helpers import action_space, cut_state_embedding, observation_space, random_obs
 
 from agents.crest import VARIANTS, RecurrentState, make_policy
 
@@ -236,13 +236,9 @@ def test_visual_pathway_is_what_feeds_the_lstm_and_its_stats_see_a_dead_one(vari
         assert torch.allclose(emb, state, atol=1e-6)
         live = pathway_stats(tokens, emb)
         assert 0.0 < live["live_units"] <= 1.0 and live["token_spread"] > 0.0
-        linears = [m for m in policy.head.state_embedding if isinstance(m, torch.nn.Linear)]
-        if not linears:  # savn: no state MLP, the tokens go to the LSTM as they are
+        if not cut_state_embedding(policy):  # savn: no state MLP, tokens go to the LSTM as is
             assert torch.equal(emb, tokens.flatten(1))
             return
-        last = linears[-1]
-        last.weight.zero_()
-        last.bias.fill_(-1.0)
         dead = pathway_stats(*policy.visual_pathway(obs))
     assert dead["live_units"] == 0.0 and dead["embedding_mean"] == 0.0
     assert dead["token_spread"] == pytest.approx(live["token_spread"])  # the encoder is intact

@@ -15,7 +15,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from crest_helpers import TINY_TRAIN_ARGV  # noqa: E402
+from crest_helpers import TINY_TRAIN_ARGV, cut_state_embedding  # noqa: E402
 
 from agents.crest import evaluate, train  # noqa: E402
 from agents.crest.model.factory import VARIANTS  # noqa: E402
@@ -360,10 +360,7 @@ def test_val_evals_log_the_visual_pathway_and_a_blind_policy_is_warned_about(tmp
     assert "blind" not in capsys.readouterr().err
 
     blind = trainer.Trainer(cfg, tmp_path / "blind", None, quiet=True)
-    last = [m for m in blind.policy.head.state_embedding if isinstance(m, torch.nn.Linear)][-1]
-    with torch.no_grad():
-        last.weight.zero_()
-        last.bias.fill_(-1.0)
+    assert cut_state_embedding(blind.policy)
     assert blind.run() == 0
     rows = [json.loads(line) for line in (tmp_path / "blind" / "metrics.jsonl").open()]
     assert [r["live_units"] for r in rows if "live_units" in r] == [0.0, 0.0]

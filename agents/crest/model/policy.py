@@ -102,8 +102,12 @@ class CrestPolicy(RecurrentPolicy):
         """LSTM inputs but the action, [N, state_dim + extra_dim], of observations [N, ...]."""
         return self._features(self.obs_to_tensors(obs))
 
+    def _pathway(self, flat: Mapping[str, Tensor]) -> tuple[Tensor, Tensor]:
+        tokens = self.encoder(flat)
+        return tokens, self.head.embed_state(tokens)
+
     def _features(self, flat: Mapping[str, Tensor]) -> Tensor:
-        feats = self.head.embed_state(self.encoder(flat))
+        feats = self._pathway(flat)[1]
         if self.target_shortcut is None:
             return feats
         det, target = flat["detections"], flat["target"].long()
@@ -118,10 +122,8 @@ class CrestPolicy(RecurrentPolicy):
         shortcut and the previous action aside); ``pathway_stats`` says whether it still does.
         """
         tensors = self.obs_to_tensors(obs)
-        lead = tensors["target"].dim()
-        flat = {k: v.flatten(0, lead - 1) if lead > 1 else v for k, v in tensors.items()}
-        tokens = self.encoder(flat)
-        return tokens, self.head.embed_state(tokens)
+        lead = tensors["target"].dim()  # 1 for [N], 2 for [T, B]
+        return self._pathway({k: v.flatten(0, lead - 1) for k, v in tensors.items()})
 
     def forward_sequence(
         self,

@@ -110,10 +110,15 @@ def export(
     Raises:
         CheckpointError: ``src`` is not a readable checkpoint.
     """
-    doc = load(src)
+    return save(dst, exported(load(src), meta))
+
+
+def exported(doc: dict[str, Any], meta: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The payload ``export`` writes for a loaded checkpoint ``doc``: its weights, configs and
+    counters, without optimiser and RNG state, and ``meta`` under ``"meta"``."""
     out = {k: doc[k] for k in _EXPORTED if k in doc and k not in ("format", "version")}
     out["meta"] = dict(meta or {})
-    return save(dst, out)
+    return out
 
 
 def model_config(doc: dict[str, Any]) -> CrestConfig:

@@ -577,14 +577,11 @@ class Trainer:
         observations (``pathway_stats``; logged at each val eval to ``metrics.jsonl`` and
         ``train.rrd``, not to ``log.csv``, whose columns a resumed run keeps). The first time no
         unit is live it warns: the policy has gone blind, which no loss shows."""
-        pathway = getattr(self.policy, "visual_pathway", None)
-        if pathway is None:
-            return {}
         training = self.policy.training
         self.policy.eval()
         try:
             with torch.no_grad():
-                stats = pathway_stats(*pathway(self.storage.obs))
+                stats = pathway_stats(*self.policy.visual_pathway(self.storage.obs))
         finally:
             self.policy.train(training)
         if stats["live_units"] == 0.0 and not self._warned_blind:

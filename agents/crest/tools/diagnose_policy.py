@@ -95,8 +95,8 @@ def gap_stats(log_ratio: Tensor, clip: float) -> dict[str, float]:
 def blind_copy(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path:
     """Write ``src`` with its state embedding cut (its last ReLU outputs 0 on every input).
 
-    Without the optimiser and RNG state (like ``rl.checkpoint.export``: it can be evaluated
-    and recorded, not resumed), written atomically; the ``meta`` says where it came from.
+    What ``rl.checkpoint.export`` keeps (it can be evaluated and recorded, not resumed),
+    written atomically; the ``meta`` says where it came from.
 
     Raises:
         CheckpointError: ``src`` is not a readable checkpoint.
@@ -112,15 +112,12 @@ def blind_copy(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> Path
     last = f"{prefix}{linears[-1]}"
     model[f"{last}.weight"] = torch.zeros_like(model[f"{last}.weight"])
     model[f"{last}.bias"] = torch.full_like(model[f"{last}.bias"], -1.0)
-    blind = {k: v for k, v in dict(doc, model=model).items() if k not in ("format", "version")}
-    blind.pop("optimizer", None)
-    blind.pop("rng", None)
-    blind["meta"] = {
+    meta = {
         **dict(doc.get("meta") or {}),
         "blinded_from": str(src),
         "note": "state embedding cut by agents.crest.tools.diagnose_policy --write-blind",
     }
-    return ckpt.save(dst, blind)
+    return ckpt.save(dst, ckpt.exported(dict(doc, model=model), meta))
 
 
 def measure(
