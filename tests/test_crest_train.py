@@ -146,6 +146,10 @@ def test_stop_at_ends_the_run_early_without_changing_the_lr_schedule(tmp_path, c
     assert "stopped at step 32 (--stop-at 24)" in capsys.readouterr().err
     doc = ckpt.load(out / "last.pt")
     assert doc["step"] == 32 and doc["train_config"]["total_steps"] == 64
+    # The stop's checkpoint is kept under its step: the resume below overwrites last.pt.
+    kept = ckpt.load(out / "step_32.pt")
+    assert kept["step"] == 32
+    assert all(torch.equal(kept["model"][k], v) for k, v in doc["model"].items())
     # The schedule is the 64-step budget's, so the first half equals the full run's first half.
     assert [float(r["lr"]) for r in _log_rows(out)] == pytest.approx([1e-3, 7.5e-4])
     assert train.main(["--out", str(out), "--resume", "--quiet", "--stop-at", "16"]) == 2
@@ -155,6 +159,8 @@ def test_stop_at_ends_the_run_early_without_changing_the_lr_schedule(tmp_path, c
     assert train.main(["--out", str(out), "--resume", "--quiet"]) == 0
     assert [float(r["lr"]) for r in _log_rows(out)] == pytest.approx([1e-3, 7.5e-4, 5e-4, 2.5e-4])
     assert ckpt.load(out / "last.pt")["step"] == 64
+    assert ckpt.load(out / "step_32.pt")["step"] == 32
+    assert not (out / "step_64.pt").exists()  # the budget's end is last.pt, as before
     with pytest.raises(ValueError, match="stop_at must be a positive number of env steps"):
         trainer.Trainer(presets.QUICK, tmp_path / "x", None, stop_at=0)
 

@@ -62,7 +62,8 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         type=int,
         default=None,
         metavar="STEP",
-        help="stop (saving last.pt) after the update that reaches STEP env steps, without "
+        help="stop (saving last.pt and step_N.pt) after the update that reaches STEP env "
+        "steps, without "
         "touching the budget: the learning rate still decays over --total-steps, so a run "
         "stopped at 1 M of a 2 M schedule matches the 2 M run's checkpoint at 1 M; continue "
         "later with --resume",

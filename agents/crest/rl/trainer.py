@@ -492,6 +492,10 @@ class Trainer:
                         }
                     )
                 self.save("last.pt", elapsed)
+                if self._reached_stop_at():
+                    # The checkpoint at the stop is the one a comparison at that step needs;
+                    # a later --resume overwrites last.pt, so keep it under its step too.
+                    self.save(f"step_{self.step}.pt", elapsed)
                 if logs is not None and cfg.record_every:
                     self.record(logs)
         except WorkerDiedError as err:

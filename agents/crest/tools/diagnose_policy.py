@@ -44,7 +44,7 @@ import tempfile
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import torch
@@ -54,6 +54,9 @@ from agents.crest.model.policy import pathway_stats
 from agents.crest.model.random_mask import RandomMask
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.presets import TrainConfig
+
+if TYPE_CHECKING:  # the trainer is imported lazily: --help stays light
+    from agents.crest.rl.trainer import Trainer
 
 #: The modes re-scored, in print order: (name, Random Mask on, dropout on).
 MODES: tuple[tuple[str, bool, bool], ...] = (
@@ -180,7 +183,7 @@ def measure(
     }
 
 
-def _measure(trainer: Any, rollouts: int, draws: int, seed: int) -> dict[str, Any]:
+def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str, Any]:
     """``measure``'s collection and scoring with a built trainer (closed by the caller)."""
     from agents.crest.rl.trainer import Carry
 
