@@ -63,10 +63,9 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         default=None,
         metavar="STEP",
         help="stop (saving last.pt and step_N.pt) after the update that reaches STEP env "
-        "steps, without "
-        "touching the budget: the learning rate still decays over --total-steps, so a run "
-        "stopped at 1 M of a 2 M schedule matches the 2 M run's checkpoint at 1 M; continue "
-        "later with --resume",
+        "steps, without touching the budget: the learning rate still decays over --total-steps, "
+        "so a run stopped at 1 M of a 2 M schedule matches the 2 M run's checkpoint at 1 M; "
+        "continue later with --resume",
     )
     p.add_argument(
         "--print-config", action="store_true", help="print the resolved config as JSON and exit"

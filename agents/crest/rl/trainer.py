@@ -461,7 +461,11 @@ class Trainer:
                     c2 = clock()
                     if cfg.checkpoint_every and self.update_idx % cfg.checkpoint_every == 0:
                         self.save("last.pt", elapsed)
-                    if _passed_multiple(step_before, self.step, cfg.snapshot_every):
+                    # A --stop-at stop is a snapshot too: it is the checkpoint a comparison at
+                    # that step needs, and a later --resume overwrites last.pt. (The update that
+                    # reaches stop_at is the run's last, so this writes it once.)
+                    snapshot = _passed_multiple(step_before, self.step, cfg.snapshot_every)
+                    if snapshot or self._reached_stop_at():
                         self.save(f"step_{self.step}.pt", elapsed)
                     c3 = clock()
                     if cfg.record_every and self.update_idx % cfg.record_every == 0:
@@ -492,10 +496,6 @@ class Trainer:
                         }
                     )
                 self.save("last.pt", elapsed)
-                if self._reached_stop_at():
-                    # The checkpoint at the stop is the one a comparison at that step needs;
-                    # a later --resume overwrites last.pt, so keep it under its step too.
-                    self.save(f"step_{self.step}.pt", elapsed)
                 if logs is not None and cfg.record_every:
                     self.record(logs)
         except WorkerDiedError as err:
