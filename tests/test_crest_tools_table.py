@@ -15,6 +15,7 @@ def _result(path, split="val", max_steps=None, succeed_in="bathroom"):
     records = [
         {
             "scene": f"{kind}_01",
+            "target": "Book" if kind == "bedroom" else "Sink",
             "success": kind == succeed_in,
             "episode_length": 8,
             "optimal_length": 4 if kind == "kitchen" else 6,
@@ -77,3 +78,19 @@ def test_bad_files_are_named(tmp_path, capsys):
     (tmp_path / "other.json").write_text(json.dumps({"success": 1.0}))
     assert table.main([str(tmp_path / "other.json")]) == 2
     assert "not an eval result (missing spl" in capsys.readouterr().err
+
+
+def test_targets_gives_each_rows_sr_per_target_category(tmp_path, capsys):
+    a = _result(tmp_path / "a.json")  # succeeds in the bathroom only: 1 of the 3 Sink episodes
+    b = _result(tmp_path / "b.json", succeed_in="bedroom")
+    assert table.main([f"a={a}", f"b={b}", "--targets"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert (
+        lines[0]
+        == "| target (val list, 4 episodes, env step limits (100; 200 in living rooms)) | a | b |"
+    )
+    assert lines[2:] == ["| Book | 0.00 (0/1) | 1.00 (1/1) |", "| Sink | 0.33 (1/3) | 0.00 (0/3) |"]
+    bare = json.loads(a.read_text()) | {"records": []}
+    (tmp_path / "bare.json").write_text(json.dumps(bare))
+    assert table.main([f"bare={tmp_path / 'bare.json'}", "--targets"]) == 2
+    assert "no episode records" in capsys.readouterr().err

@@ -371,3 +371,44 @@ def test_val_evals_log_the_visual_pathway_and_a_blind_policy_is_warned_about(tmp
     rows = [json.loads(line) for line in (tmp_path / "blind" / "metrics.jsonl").open()]
     assert [r["live_units"] for r in rows if "live_units" in r] == [0.0, 0.0]
     assert capsys.readouterr().err.count("the policy is blind") == 1
+
+
+def test_lost_targets_names_a_category_that_never_succeeds_once_the_policy_works():
+    from collections import deque
+
+    from mjnav.catalog import CATEGORIES
+
+    garbage, sink = CATEGORIES.index("GarbageCan"), CATEGORIES.index("Sink")
+    windows = {garbage: deque([0.0] * 30), sink: deque([1.0, 0.0] * 20)}
+    assert trainer.lost_targets(windows, overall=0.7) == ["GarbageCan"]
+    assert trainer.lost_targets(windows, overall=0.2) == []  # not learnt yet: zeros say nothing
+    windows[garbage] = deque([0.0] * 29)  # too few of its episodes to judge
+    assert trainer.lost_targets(windows, overall=0.7) == []
+    windows[garbage] = deque([0.0] * 29 + [1.0])  # one success in the window: not lost
+    assert trainer.lost_targets(windows, overall=0.7) == []
+
+
+def test_training_keeps_each_targets_episodes_and_warns_once_about_a_lost_target(tmp_path, capsys):
+    from mjnav.catalog import CATEGORIES, TARGETS_BY_KIND
+
+    args = train.build_parser().parse_args(
+        [*TINY, "--out", str(tmp_path / "r"), "--total-steps", "64"]
+    )
+    cfg, doc = train._resolve_config(args)
+    t = trainer.Trainer(cfg, tmp_path / "r", doc, quiet=True)
+    assert t.run() == 0
+    kept = {CATEGORIES[k]: len(w) for k, w in t.target_window.items()}
+    assert sum(kept.values()) == t.episodes > 0  # every finished episode, under its own target
+    allowed = {c for kind in TARGETS_BY_KIND for c in TARGETS_BY_KIND[kind]}
+    assert set(kept) <= allowed
+
+    garbage = CATEGORIES.index("GarbageCan")
+    t.target_window.clear()
+    t.target_window[garbage].extend([0.0] * 40)
+    t.target_window[CATEGORIES.index("Sink")].extend([1.0] * 40)
+    t.window.clear()
+    t.window.extend([(1.0, 1.0, 5.0, 0)] * 60 + [(0.0, 0.0, 50.0, garbage)] * 40)
+    assert t._target_health() == {"target_success_min": 0.0}
+    assert t._target_health() == {"target_success_min": 0.0}
+    err = capsys.readouterr().err
+    assert err.count("target GarbageCan succeeded") == 1 and "lost this target" in err

@@ -15,7 +15,7 @@ import random
 import signal
 import sys
 import time
-from collections import deque
+from collections import defaultdict, deque
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -35,7 +35,7 @@ from agents.crest.rl.envs import OBSERVATIONS, WorkerDiedError, make_eval_env, m
 from agents.crest.rl.logs import TrainLogs
 from agents.crest.rl.ppo import PPOSettings, RolloutStorage, update
 from agents.crest.rl.presets import TrainConfig
-from mjnav.catalog import resolve_scenes
+from mjnav.catalog import CATEGORIES, resolve_scenes
 from mjnav.episodes import run_episodes
 from mjnav.metrics import summarize
 
@@ -72,6 +72,44 @@ PROFILE_PARTS: tuple[str, ...] = (
 
 #: Exit status of a run stopped by an env worker that died once too often.
 WORKER_DIED_STATUS = 3
+
+#: Training episodes kept per target category for ``lost_targets`` (the last ones).
+TARGET_WINDOW = 100
+#: A target is judged only once this many of its episodes are in its window.
+TARGET_MIN_EPISODES = 30
+#: ... and only while the policy succeeds in at least this share of all its recent episodes.
+TARGET_MIN_OVERALL = 0.3
+
+#: One finished training episode: (success, return, length, target category index).
+Finished = tuple[float, float, float, int]
+
+
+def lost_targets(
+    by_target: dict[int, deque[float]],
+    overall: float,
+    min_episodes: int = TARGET_MIN_EPISODES,
+    min_overall: float = TARGET_MIN_OVERALL,
+) -> list[str]:
+    """Names of the target categories the policy has stopped finding.
+
+    A policy can lose one target while it solves the others: crest seed 1 of the ``cpu`` preset
+    found 129 of the 143 val episodes with a GarbageCan at 1.5 M steps and none at 2 M, and its
+    overall training SR fell only 0.75 -> 0.67 (docs/results.md). A category counts as
+    lost when none of its last ``min_episodes`` or more training episodes succeeded while the
+    policy succeeds in at least ``min_overall`` of all its recent episodes (below that it has not
+    learnt yet, and zeros say nothing).
+
+    Args:
+        by_target: success (1.0 or 0.0) of each recent training episode, per category index.
+        overall: the success rate over all recent training episodes.
+    """
+    if overall < min_overall:
+        return []
+    return [
+        CATEGORIES[t]
+        for t, window in sorted(by_target.items())
+        if len(window) >= min_episodes and not any(window)
+    ]
 
 
 def _raise_interrupt(signum: int, frame: Any) -> None:
@@ -154,7 +192,11 @@ class Trainer:
         # A frozen CNN's map is stored instead of rgb: the PPO epochs then skip the CNN.
         shapes = self.policy.precomputed_shapes(shapes)
         self.storage = RolloutStorage(shapes, cfg.rollout_steps, cfg.num_envs, self.device)
-        self.window: deque[tuple[float, float, float]] = deque(maxlen=100)
+        self.window: deque[Finished] = deque(maxlen=100)
+        self.target_window: defaultdict[int, deque[float]] = defaultdict(
+            lambda: deque(maxlen=TARGET_WINDOW)
+        )
+        self._warned_lost: set[str] = set()
         self.notes: list[str] = []
         self._eval_env = None
         self._val_episodes = None
@@ -285,17 +327,15 @@ class Trainer:
         # Every rank must stop at the same update (their clocks differ).
         return bool(self.d.sum([float(stop)])[0] > 0)
 
-    def collect(
-        self, carry: Carry, ep: dict[str, np.ndarray]
-    ) -> tuple[Carry, list[tuple[float, float, float]]]:
+    def collect(self, carry: Carry, ep: dict[str, np.ndarray]) -> tuple[Carry, list[Finished]]:
         """One rollout of ``rollout_steps`` (policy in eval mode: no mask, no dropout).
 
         Each step's observations are copied once into the storage and the policy acts on
         those views; ``act`` runs under ``torch.inference_mode``.
 
         Returns:
-            The carry for the next rollout and (success, return, length) of each episode that
-            ended in it (episodes cut by a replaced worker are left out).
+            The carry for the next rollout and (success, return, length, target) of each
+            episode that ended in it (episodes cut by a replaced worker are left out).
         """
         self.policy.eval()
         threads = torch.get_num_threads()
@@ -315,10 +355,10 @@ class Trainer:
 
     def _collect(
         self, carry: Carry, ep: dict[str, np.ndarray]
-    ) -> tuple[Carry, list[tuple[float, float, float]], Tensor]:
+    ) -> tuple[Carry, list[Finished], Tensor]:
         policy, st, tm, clock = self.policy, self.storage, self.timer, time.perf_counter
         obs, state, starts, prev_action = carry
-        finished: list[tuple[float, float, float]] = []
+        finished: list[Finished] = []
         for t in range(self.cfg.rollout_steps):
             t0 = clock()
             pre = policy.precompute(obs)  # a frozen CNN's map (act time), else obs itself
@@ -336,8 +376,15 @@ class Trainer:
             ep["len"] += 1
             for i in np.flatnonzero(done):
                 if not infos["restarted"][i]:
+                    # obs is still the ended episode's last observation: its target.
+                    target = int(np.asarray(obs["target"][i]).reshape(-1)[0])
                     finished.append(
-                        (float(infos["success"][i]), float(ep["ret"][i]), float(ep["len"][i]))
+                        (
+                            float(infos["success"][i]),
+                            float(ep["ret"][i]),
+                            float(ep["len"][i]),
+                            target,
+                        )
                     )
                 ep["ret"][i] = 0.0
                 ep["len"][i] = 0
@@ -415,6 +462,8 @@ class Trainer:
                     self.policy, self.optimizer, self.storage, self.ppo, timer=self.timer
                 )
                 self.window.extend(finished)
+                for success, *_, target in finished:
+                    self.target_window[target].append(success)
                 self.update_idx += 1
                 step_before = self.step
                 self.step += cfg.rollout_steps * N * world
@@ -453,6 +502,7 @@ class Trainer:
                     if cfg.eval_every and self.update_idx % cfg.eval_every == 0:
                         row.update(self._validate_and_keep_best(elapsed))
                         row.update(self._pathway_health())
+                        row.update(self._target_health())
                     c1 = clock()
                     if self.profile:
                         row.update({f"prof_{k}_s": round(v, 4) for k, v in tm.items()})
@@ -598,6 +648,28 @@ class Trainer:
                 file=sys.stderr,
             )
         return {"live_units": stats["live_units"], "token_spread": stats["token_spread"]}
+
+    def _target_health(self) -> dict[str, float]:
+        """``target_success_min``: the lowest training SR of any target category with at least
+        ``TARGET_MIN_EPISODES`` episodes in its window (this rank's envs; logged at each val eval
+        to ``metrics.jsonl`` and ``train.rrd``). Warns once per category the policy has lost
+        (``lost_targets``): the overall SR hides it."""
+        judged = [w for w in self.target_window.values() if len(w) >= TARGET_MIN_EPISODES]
+        if not judged:
+            return {}
+        overall = sum(w[0] for w in self.window) / max(len(self.window), 1)
+        for name in lost_targets(self.target_window, overall):
+            if name not in self._warned_lost:
+                self._warned_lost.add(name)
+                n = len(self.target_window[CATEGORIES.index(name)])
+                print(
+                    f"\nwarning: at step {self.step} none of the last {n} training episodes with "
+                    f"target {name} succeeded, while {overall:.2f} of all recent ones did: the "
+                    "policy has lost this target; docs/results.md, 'Two seeds of crest at 2 M "
+                    "steps'",
+                    file=sys.stderr,
+                )
+        return {"target_success_min": min(sum(w) / len(w) for w in judged)}
 
     def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
         s = self.validate()

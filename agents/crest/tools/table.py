@@ -4,7 +4,9 @@ Each argument is a row: a name and a ``--json`` file written by ``mjnav eval`` (
 ``python -m agents.crest.evaluate``). The table has the paper's Table 1 columns (Success and
 SPL over all episodes and over those with an optimal length of at least 5) plus the mean
 distance to success (DTS), with one indented row per scene kind under each method
-(``--overall``: none; ``--kinds NAME``: under that row only). All files must come from one
+(``--overall``: none; ``--kinds NAME``: under that row only). ``--targets`` prints a second
+table instead: the SR of every row per target category, from the files' episode records (a
+policy can lose one target while its overall SR hides it). All files must come from one
 split and step limit, so that the rows compare; the tool refuses a mix. Writing the tables of
 ``docs/results.md`` by hand from JSON invites typos: this prints them from the files instead
 (``docs/results/`` holds the files of its tables).
@@ -80,6 +82,37 @@ def format_markdown(
     return "\n".join(lines)
 
 
+def format_targets(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> str:
+    """SR per target category (one line each, by name), one column per row, from the records.
+
+    Each cell is ``SR (successes/episodes)``; the categories are those of the first row's
+    records. Rows must share one episode list (``_common``), so every column counts the same
+    episodes.
+    """
+    split, limit = _common(rows)
+    per_row: list[dict[str, list[int]]] = []
+    for name, r in rows:
+        if not r.get("records"):
+            raise TableError(f"{name}: the result has no episode records (write it with --json)")
+        counts: dict[str, list[int]] = {}
+        for rec in r["records"]:
+            c = counts.setdefault(rec["target"], [0, 0])
+            c[0] += bool(rec["success"])
+            c[1] += 1
+        per_row.append(counts)
+    lines = [
+        f"| target ({split} list, {limit}) | " + " | ".join(n for n, _ in rows) + " |",
+        "| --- |" + " ---: |" * len(rows),
+    ]
+    for target in sorted(per_row[0]):
+        cells = []
+        for counts in per_row:
+            s, n = counts.get(target, (0, 0))
+            cells.append(f"{s / n:.2f} ({s}/{n})" if n else "-")
+        lines.append(f"| {target} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def _line(label: str, r: Mapping[str, Any]) -> str:
     cells = [_f(r.get(k)) for k, _ in COLUMNS] + [_f(r.get("dts"), 2), str(r.get("episodes", "-"))]
     return f"| {label} | " + " | ".join(cells) + " |"
@@ -121,6 +154,11 @@ def main(argv: list[str] | None = None) -> int:
         help="per-kind rows only under the row of this name (repeatable; default: every row)",
     )
     p.add_argument("--bold", default="", help="the name of a row to print in bold")
+    p.add_argument(
+        "--targets",
+        action="store_true",
+        help="instead: SR per target category, one column per row (from the episode records)",
+    )
     args = p.parse_args(argv)
     try:
         rows = [load_row(a) for a in args.rows]
@@ -131,7 +169,10 @@ def main(argv: list[str] | None = None) -> int:
         if args.bold and args.bold not in names:
             raise TableError(f"--bold names no row: {args.bold!r}; the rows are {sorted(names)}")
         per_kind: bool | set[str] = not args.overall if args.kinds is None else set(args.kinds)
-        print(format_markdown(rows, per_kind=per_kind, bold=args.bold))
+        if args.targets:
+            print(format_targets(rows))
+        else:
+            print(format_markdown(rows, per_kind=per_kind, bold=args.bold))
     except TableError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
