@@ -68,6 +68,13 @@ def test_measure_eval_mode_reproduces_the_collected_log_probs_train_mode_does_no
     assert modes["train"]["abs_log_ratio"] > 1e-3
     assert modes["mask only"]["abs_log_ratio"] > 1e-3
     assert res["pathway"]["live_units"] > 0.2 and res["pathway"]["token_spread"] > 0.01
+    t = res["targets"]  # a few episodes of an untrained policy: nothing to judge
+    assert t["episodes"] >= 0 and 0.0 <= t["success"] <= 1.0 and t["lost"] == []
+    lost = {**res, "targets": {"episodes": 416, "success": 0.72, "worst": ("GarbageCan", 0.0)}}
+    lost["targets"]["lost"] = ["GarbageCan"]
+    row = dp.format_table([lost]).splitlines()[-1]
+    assert row.split()[-4:] == ["0.72", "GarbageCan", "0.00", "GarbageCan"]
+    assert row.split()[-5] == "416"
 
 
 def test_a_blinded_copy_has_no_live_units_and_is_a_loadable_checkpoint(tmp_path):

@@ -9,8 +9,10 @@ import os
 import shutil
 import subprocess
 import sys
+from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 torch = pytest.importorskip("torch")
@@ -396,9 +398,35 @@ def test_training_keeps_each_targets_episodes_and_warns_once_about_a_lost_target
     )
     cfg, doc = train._resolve_config(args)
     t = trainer.Trainer(cfg, tmp_path / "r", doc, quiet=True)
+
+    class Spy:
+        """The run's vector env, noting the target of each episode that ends (read before the
+        step, which writes the next episode's observations into the same buffers)."""
+
+        def __init__(self, envs):
+            self.envs, self.ended = envs, Counter()
+
+        def reset(self, *a, **k):
+            self.obs, info = self.envs.reset(*a, **k)
+            return self.obs, info
+
+        def step(self, actions):
+            before = np.array(self.obs["target"]).reshape(len(actions))
+            out = self.envs.step(actions)
+            self.obs = out[0]
+            for i in np.flatnonzero(np.logical_or(out[2], out[3])):
+                if not out[4]["restarted"][i]:
+                    self.ended[CATEGORIES[int(before[i])]] += 1
+            return out
+
+        def __getattr__(self, name):
+            return getattr(self.envs, name)
+
+    t.envs = spy = Spy(t.envs)
     assert t.run() == 0
     kept = {CATEGORIES[k]: len(w) for k, w in t.target_window.items()}
-    assert sum(kept.values()) == t.episodes > 0  # every finished episode, under its own target
+    assert sum(kept.values()) == t.episodes > 0
+    assert kept == dict(spy.ended)  # every finished episode, under its own target
     allowed = {c for kind in TARGETS_BY_KIND for c in TARGETS_BY_KIND[kind]}
     assert set(kept) <= allowed
 
@@ -408,7 +436,34 @@ def test_training_keeps_each_targets_episodes_and_warns_once_about_a_lost_target
     t.target_window[CATEGORIES.index("Sink")].extend([1.0] * 40)
     t.window.clear()
     t.window.extend([(1.0, 1.0, 5.0, 0)] * 60 + [(0.0, 0.0, 50.0, garbage)] * 40)
-    assert t._target_health() == {"target_success_min": 0.0}
-    assert t._target_health() == {"target_success_min": 0.0}
+    t.val_target_window.clear()  # the run's own evals: none here (no --eval-every)
+    assert t._target_health(val_success=0.7) == {"target_success_min": 0.0}
+    assert t._target_health(val_success=0.7) == {"target_success_min": 0.0}
     err = capsys.readouterr().err
-    assert err.count("target GarbageCan succeeded") == 1 and "lost this target" in err
+    assert err.count("training episodes with target GarbageCan") == 1
+    assert "does not find this target" in err and "greedy val" not in err
+
+    # The greedy val episodes are watched on their own: a loss that sampling hides.
+    t.target_window[garbage].append(1.0)
+    t.val_target_window[garbage].extend([1.0] * 5 + [0.0] * 15)  # the last 15 are kept
+    t.val_target_window[CATEGORIES.index("Sink")].extend([1.0] * 9)  # too few to judge
+    assert t._target_health(val_success=0.6)["val_target_success_min"] == 0.0
+    err = capsys.readouterr().err
+    assert err.count("greedy val episodes with target GarbageCan") == 1
+    assert "training episodes" not in err
+
+
+def test_val_evals_fill_the_greedy_window_of_each_target(tmp_path):
+    from mjnav.catalog import CATEGORIES
+
+    argv = [*TINY, "--out", str(tmp_path / "r"), "--eval-every", "1", "--total-steps", "32"]
+    argv += ["--eval-episodes", "4", "--eval-max-steps", "3"]
+    cfg, doc = train._resolve_config(train.build_parser().parse_args(argv))
+    t = trainer.Trainer(cfg, tmp_path / "r", doc, quiet=True)
+    assert t.run() == 0
+    episodes = trainer.episode_list("val", 4)
+    want: dict[str, int] = {}
+    for e in episodes:
+        want[e.target] = want.get(e.target, 0) + 2  # two evals
+    got = {CATEGORIES[k]: len(w) for k, w in t.val_target_window.items()}
+    assert got == want

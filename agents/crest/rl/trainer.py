@@ -79,6 +79,11 @@ TARGET_WINDOW = 100
 TARGET_MIN_EPISODES = 30
 #: ... and only while the policy succeeds in at least this share of all its recent episodes.
 TARGET_MIN_OVERALL = 0.3
+#: Greedy val episodes kept per category, over the periodic evals (40 episodes each, 5 of them
+#: with a GarbageCan): short, so that a category lost for three evals has a window of zeros.
+VAL_TARGET_WINDOW = 15
+#: A category's greedy val window is judged from this many episodes on.
+VAL_TARGET_MIN_EPISODES = 10
 
 #: One finished training episode: (success, return, length, target category index).
 Finished = tuple[float, float, float, int]
@@ -95,13 +100,15 @@ def lost_targets(
     A policy can lose one target while it solves the others: crest seed 1 of the ``cpu`` preset
     found 129 of the 143 val episodes with a GarbageCan at 1.5 M steps and none at 2 M, and its
     overall training SR fell only 0.75 -> 0.67 (docs/results.md). A category counts as
-    lost when none of its last ``min_episodes`` or more training episodes succeeded while the
-    policy succeeds in at least ``min_overall`` of all its recent episodes (below that it has not
-    learnt yet, and zeros say nothing).
+    lost when none of its last ``min_episodes`` or more episodes succeeded while the policy
+    succeeds in at least ``min_overall`` of all its recent episodes (below that it has not
+    learnt yet, and zeros say nothing). The trainer asks this of its training episodes
+    (sampled actions, training scenes; seed 1 at 2 M steps: 0 of its last 50 GarbageCan
+    episodes) and of the periodic greedy val episodes (unseen scenes).
 
     Args:
-        by_target: success (1.0 or 0.0) of each recent training episode, per category index.
-        overall: the success rate over all recent training episodes.
+        by_target: success (1.0 or 0.0) of each recent episode, per category index.
+        overall: the success rate over all recent episodes.
     """
     if overall < min_overall:
         return []
@@ -196,7 +203,10 @@ class Trainer:
         self.target_window: defaultdict[int, deque[float]] = defaultdict(
             lambda: deque(maxlen=TARGET_WINDOW)
         )
-        self._warned_lost: set[str] = set()
+        self.val_target_window: defaultdict[int, deque[float]] = defaultdict(
+            lambda: deque(maxlen=VAL_TARGET_WINDOW)
+        )
+        self._warned_lost: set[tuple[str, str]] = set()
         self.notes: list[str] = []
         self._eval_env = None
         self._val_episodes = None
@@ -278,6 +288,8 @@ class Trainer:
         rng_state = torch.get_rng_state()
         records = run_episodes(self._eval_env_get(), agent, self._val_episodes)
         torch.set_rng_state(rng_state)  # eval draws nothing, but keep the stream exact anyway
+        for rec in records:
+            self.val_target_window[CATEGORIES.index(rec["target"])].append(float(rec["success"]))
         return summarize(records)
 
     def record(self, logs: TrainLogs) -> None:
@@ -368,6 +380,8 @@ class Trainer:
             res = policy.act(stored, state, starts, prev_action=prev_action)
             actions = res.action.numpy() if self.device.type == "cpu" else res.action.cpu().numpy()
             t2 = clock()
+            # A copy: step() writes the next observations into the same (shared) buffers.
+            targets = np.array(obs["target"]).reshape(len(actions), -1)[:, 0]
             next_obs, reward, term, trunc, infos = self.envs.step(actions)
             t3 = clock()
             done = np.logical_or(term, trunc)
@@ -376,14 +390,12 @@ class Trainer:
             ep["len"] += 1
             for i in np.flatnonzero(done):
                 if not infos["restarted"][i]:
-                    # obs is still the ended episode's last observation: its target.
-                    target = int(np.asarray(obs["target"][i]).reshape(-1)[0])
                     finished.append(
                         (
                             float(infos["success"][i]),
                             float(ep["ret"][i]),
                             float(ep["len"][i]),
-                            target,
+                            int(targets[i]),
                         )
                     )
                 ep["ret"][i] = 0.0
@@ -502,7 +514,7 @@ class Trainer:
                     if cfg.eval_every and self.update_idx % cfg.eval_every == 0:
                         row.update(self._validate_and_keep_best(elapsed))
                         row.update(self._pathway_health())
-                        row.update(self._target_health())
+                        row.update(self._target_health(row["val_success"]))
                     c1 = clock()
                     if self.profile:
                         row.update({f"prof_{k}_s": round(v, 4) for k, v in tm.items()})
@@ -649,27 +661,48 @@ class Trainer:
             )
         return {"live_units": stats["live_units"], "token_spread": stats["token_spread"]}
 
-    def _target_health(self) -> dict[str, float]:
-        """``target_success_min``: the lowest training SR of any target category with at least
-        ``TARGET_MIN_EPISODES`` episodes in its window (this rank's envs; logged at each val eval
-        to ``metrics.jsonl`` and ``train.rrd``). Warns once per category the policy has lost
-        (``lost_targets``): the overall SR hides it."""
-        judged = [w for w in self.target_window.values() if len(w) >= TARGET_MIN_EPISODES]
-        if not judged:
-            return {}
+    def _target_health(self, val_success: float) -> dict[str, float]:
+        """Per-category success, at each val eval (logged to ``metrics.jsonl`` and ``train.rrd``):
+        ``target_success_min``, the lowest training SR of any category with at least
+        ``TARGET_MIN_EPISODES`` episodes in its window (this rank's envs, sampled actions), and
+        ``val_target_success_min``, the same over the greedy val episodes of the recent evals
+        (``VAL_TARGET_WINDOW`` per category, judged from ``VAL_TARGET_MIN_EPISODES``). Warns
+        once per category and kind of episode that the policy does not find it
+        (``lost_targets``): the overall SR hides it.
+
+        Args:
+            val_success: this eval's val SR (the greedy check's ``overall``).
+        """
         overall = sum(w[0] for w in self.window) / max(len(self.window), 1)
-        for name in lost_targets(self.target_window, overall):
-            if name not in self._warned_lost:
-                self._warned_lost.add(name)
-                n = len(self.target_window[CATEGORIES.index(name)])
+        checks = (
+            ("target_success_min", "training", self.target_window, overall, TARGET_MIN_EPISODES),
+            (
+                "val_target_success_min",
+                "greedy val",
+                self.val_target_window,
+                val_success,
+                VAL_TARGET_MIN_EPISODES,
+            ),
+        )
+        out: dict[str, float] = {}
+        for key, kind, windows, rate, min_episodes in checks:
+            judged = [w for w in windows.values() if len(w) >= min_episodes]
+            if not judged:
+                continue
+            out[key] = min(sum(w) / len(w) for w in judged)
+            for name in lost_targets(windows, rate, min_episodes=min_episodes):
+                if (kind, name) in self._warned_lost:
+                    continue
+                self._warned_lost.add((kind, name))
+                n = len(windows[CATEGORIES.index(name)])
                 print(
-                    f"\nwarning: at step {self.step} none of the last {n} training episodes with "
-                    f"target {name} succeeded, while {overall:.2f} of all recent ones did: the "
-                    "policy has lost this target; docs/results.md, 'Two seeds of crest at 2 M "
-                    "steps'",
+                    f"\nwarning: at step {self.step} none of the last {n} {kind} episodes with "
+                    f"target {name} succeeded, while {rate:.2f} of all recent ones did: the "
+                    "policy does not find this target (lost, or never learnt); docs/results.md, "
+                    "'Two seeds of crest at 2 M steps'",
                     file=sys.stderr,
                 )
-        return {"target_success_min": min(sum(w) / len(w) for w in judged)}
+        return out
 
     def _validate_and_keep_best(self, elapsed: float) -> dict[str, float]:
         s = self.validate()

@@ -1,7 +1,7 @@
 """``python -m agents.crest.tools.diagnose_policy``: what a trained policy sees, and PPO's noise.
 
 It collects rollouts with a checkpoint's policy the way the trainer does (its config and
-collection code, ``sync`` envs on its training scenes) and measures two things on them.
+collection code, ``sync`` envs on its training scenes) and measures three things on them.
 
 **The visual pathway.** The state embedding (VTNet's per-token MLP, Linear-ReLU-Linear-ReLU,
 after the transformer) is where everything the agent sees enters the LSTM; the target
@@ -23,6 +23,13 @@ and the mean |log ratio|:
 - ``train``: mask and dropout on, what the update sees;
 - ``mask only`` and ``dropout only``: one of the two on, to say which one makes the gap.
 
+**Each target.** The training episodes that end in the rollouts, per target category:
+``lost targets`` names those the policy does not find (``agents.crest.rl.trainer.lost_targets``,
+the trainer's own check: 30 or more episodes and none a success while the policy succeeds in
+0.3 of all), and ``worst`` gives the lowest SR of a category with 10 or more episodes. Give it
+enough rollouts for that: crest seed 1 at 2 M steps, whose lost GarbageCan this found, needed
+20 rollouts of 8 envs (416 episodes, 50 with a GarbageCan).
+
 **A blinded copy.** ``--write-blind OUT.pt`` writes the first checkpoint with its state
 embedding cut (last Linear's weight 0, bias -1: the ReLU gives 0 on every input, the state a
 dead pathway is in), weights and configs only like ``tools.export``. ``mjnav eval`` on it says
@@ -33,6 +40,8 @@ LSTM alone.
         runs/cpu-nomask-seed0/last.pt --rollouts 8
     python -m agents.crest.tools.diagnose_policy models/checkpoints/crest_1m.pt \\
         --rollouts 0 --write-blind runs/crest_1m_blind.pt
+    python -m agents.crest.tools.diagnose_policy runs/cpu-crest-seed1/step_2000384.pt \\
+        --rollouts 20 --envs 8
 """
 
 from __future__ import annotations
@@ -41,6 +50,7 @@ import argparse
 import dataclasses
 import os
 import tempfile
+from collections import defaultdict, deque
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -54,6 +64,7 @@ from agents.crest.model.policy import pathway_stats
 from agents.crest.model.random_mask import RandomMask
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.presets import TrainConfig
+from mjnav.catalog import CATEGORIES
 
 if TYPE_CHECKING:  # the trainer is imported lazily: --help stays light
     from agents.crest.rl.trainer import Trainer
@@ -185,7 +196,7 @@ def measure(
 
 def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str, Any]:
     """``measure``'s collection and scoring with a built trainer (closed by the caller)."""
-    from agents.crest.rl.trainer import Carry
+    from agents.crest.rl.trainer import Carry, lost_targets
 
     policy, storage, n_env = trainer.policy, trainer.storage, trainer.cfg.num_envs
     obs, _ = trainer.envs.reset(seed=[seed * 100_003 + 1 + i for i in range(n_env)])
@@ -199,8 +210,11 @@ def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str
     torch.manual_seed(seed)
     modes: dict[str, dict[str, float]] = {name: {} for name, _, _ in MODES}
     tokens, embeddings = [], []
+    by_target: dict[int, deque[float]] = defaultdict(deque)
     for _ in range(rollouts):
-        carry, _ = trainer.collect(carry, ep)  # leaves the policy in eval mode
+        carry, finished = trainer.collect(carry, ep)  # leaves the policy in eval mode
+        for success, *_, target in finished:
+            by_target[target].append(success)
         assert storage.state0 is not None
         with torch.no_grad():
             tok, emb = policy.visual_pathway(storage.obs)
@@ -220,7 +234,20 @@ def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str
                     stats = gap_stats(log_prob - storage.log_probs, trainer.cfg.clip)
                     for k, v in stats.items():
                         modes[name][k] = modes[name].get(k, 0.0) + v / (n * rollouts)
-    return {"pathway": pathway_stats(torch.cat(tokens), torch.cat(embeddings)), "modes": modes}
+    n_episodes = sum(len(w) for w in by_target.values())
+    overall = sum(sum(w) for w in by_target.values()) / max(n_episodes, 1)
+    judged = {CATEGORIES[t]: sum(w) / len(w) for t, w in by_target.items() if len(w) >= 10}
+    worst = min(judged.items(), key=lambda kv: kv[1]) if judged else None
+    return {
+        "pathway": pathway_stats(torch.cat(tokens), torch.cat(embeddings)),
+        "modes": modes,
+        "targets": {
+            "episodes": n_episodes,
+            "success": overall,
+            "worst": worst,
+            "lost": lost_targets(by_target, overall),
+        },
+    }
 
 
 def format_table(results: Sequence[dict[str, Any]]) -> str:
@@ -259,6 +286,19 @@ def format_table(results: Sequence[dict[str, Any]]) -> str:
                 f"{s['abs_log_ratio']:>9.3f}"
             )
     lines.append(f"clip = {results[0]['clip']}; {results[0]['samples']} samples per checkpoint.")
+    lines += [
+        "",
+        "The training episodes that ended in the rollouts, per target category (worst: lowest",
+        "SR of a category with >= 10 episodes; lost: none of >= 30 succeeded).",
+        "",
+        f"{'checkpoint':<{name_w}}{'variant':>14}{'episodes':>10}{'SR':>7}  "
+        f"{'worst':<22}lost targets",
+    ]
+    for r in results:
+        t = r["targets"]
+        worst = f"{t['worst'][0]} {t['worst'][1]:.2f}" if t["worst"] else "-"
+        lost = ", ".join(t["lost"]) or "none"
+        lines.append(f"{label(r)}{t['episodes']:>10}{t['success']:>7.2f}  {worst:<22}{lost}")
     return "\n".join(lines)
 
 
