@@ -451,19 +451,25 @@ def test_training_keeps_each_targets_episodes_and_warns_once_about_a_lost_target
     err = capsys.readouterr().err
     assert err.count("greedy val episodes with target GarbageCan") == 1
     assert "training episodes" not in err
+    # Found again, then lost again: warned again.
+    t.target_window[garbage].clear()
+    t.target_window[garbage].extend([0.0] * 30)
+    t._target_health(val_success=0.6)
+    assert capsys.readouterr().err.count("training episodes with target GarbageCan") == 1
 
 
 def test_val_evals_fill_the_greedy_window_of_each_target(tmp_path):
     from mjnav.catalog import CATEGORIES
 
     argv = [*TINY, "--out", str(tmp_path / "r"), "--eval-every", "1", "--total-steps", "32"]
-    argv += ["--eval-episodes", "4", "--eval-max-steps", "3"]
+    argv += ["--eval-episodes", "40", "--eval-max-steps", "2"]
     cfg, doc = train._resolve_config(train.build_parser().parse_args(argv))
     t = trainer.Trainer(cfg, tmp_path / "r", doc, quiet=True)
     assert t.run() == 0
-    episodes = trainer.episode_list("val", 4)
-    want: dict[str, int] = {}
-    for e in episodes:
-        want[e.target] = want.get(e.target, 0) + 2  # two evals
-    got = {CATEGORIES[k]: len(w) for k, w in t.val_target_window.items()}
+    episodes = trainer.episode_list("val", 40)  # the categories of 3+ episodes in the list
+    kept = {c for c in {e.target for e in episodes} if sum(e.target == c for e in episodes) >= 3}
+    assert kept and len(kept) < len({e.target for e in episodes})
+    n = {c: 2 * sum(e.target == c for e in episodes) for c in kept}  # two evals
+    want = {c: min(k, trainer.VAL_TARGET_WINDOW) for c, k in n.items()}
+    got = {CATEGORIES[k]: len(w) for k, w in t.val_target_window.items() if w}
     assert got == want

@@ -84,6 +84,9 @@ TARGET_MIN_OVERALL = 0.3
 VAL_TARGET_WINDOW = 15
 #: A category's greedy val window is judged from this many episodes on.
 VAL_TARGET_MIN_EPISODES = 10
+#: ... and kept only for categories with this many distinct episodes in the eval's list (the
+#: evals replay the same episodes: one hard episode failed ten times is not a lost target).
+VAL_TARGET_MIN_DISTINCT = 3
 
 #: One finished training episode: (success, return, length, target category index).
 Finished = tuple[float, float, float, int]
@@ -288,8 +291,13 @@ class Trainer:
         rng_state = torch.get_rng_state()
         records = run_episodes(self._eval_env_get(), agent, self._val_episodes)
         torch.set_rng_state(rng_state)  # eval draws nothing, but keep the stream exact anyway
+        distinct: dict[str, int] = {}
+        for e in self._val_episodes:
+            distinct[e.target] = distinct.get(e.target, 0) + 1
         for rec in records:
-            self.val_target_window[CATEGORIES.index(rec["target"])].append(float(rec["success"]))
+            if distinct.get(rec["target"], 0) >= VAL_TARGET_MIN_DISTINCT:
+                window = self.val_target_window[CATEGORIES.index(rec["target"])]
+                window.append(float(rec["success"]))
         return summarize(records)
 
     def record(self, logs: TrainLogs) -> None:
@@ -666,9 +674,11 @@ class Trainer:
         ``target_success_min``, the lowest training SR of any category with at least
         ``TARGET_MIN_EPISODES`` episodes in its window (this rank's envs, sampled actions), and
         ``val_target_success_min``, the same over the greedy val episodes of the recent evals
-        (``VAL_TARGET_WINDOW`` per category, judged from ``VAL_TARGET_MIN_EPISODES``). Warns
-        once per category and kind of episode that the policy does not find it
-        (``lost_targets``): the overall SR hides it.
+        (``VAL_TARGET_WINDOW`` per category with ``VAL_TARGET_MIN_DISTINCT`` episodes in the
+        list, judged from ``VAL_TARGET_MIN_EPISODES``). Warns once per category and kind of
+        episode that the policy does not find it (``lost_targets``; the overall SR hides it),
+        and again after a success in its window (lost, found, lost again). The windows start
+        empty in a resumed run.
 
         Args:
             val_success: this eval's val SR (the greedy check's ``overall``).
@@ -690,6 +700,8 @@ class Trainer:
             if not judged:
                 continue
             out[key] = min(sum(w) / len(w) for w in judged)
+            found = {(kind, CATEGORIES[t]) for t, w in windows.items() if any(w)}
+            self._warned_lost -= found
             for name in lost_targets(windows, rate, min_episodes=min_episodes):
                 if (kind, name) in self._warned_lost:
                     continue

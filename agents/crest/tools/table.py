@@ -85,9 +85,8 @@ def format_markdown(
 def format_targets(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> str:
     """SR per target category (one line each, by name), one column per row, from the records.
 
-    Each cell is ``SR (successes/episodes)``; the categories are those of the first row's
-    records. Rows must share one episode list (``_common``), so every column counts the same
-    episodes.
+    Each cell is ``SR (successes/episodes)``, ``-`` where a row has no episode of that category.
+    Rows must share one split, step limit and episode count (``_common``).
     """
     split, limit = _common(rows)
     per_row: list[dict[str, list[int]]] = []
@@ -104,7 +103,7 @@ def format_targets(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> str:
         f"| target ({split} list, {limit}) | " + " | ".join(n for n, _ in rows) + " |",
         "| --- |" + " ---: |" * len(rows),
     ]
-    for target in sorted(per_row[0]):
+    for target in sorted({t for counts in per_row for t in counts}):
         cells = []
         for counts in per_row:
             s, n = counts.get(target, (0, 0))
