@@ -443,7 +443,7 @@ def test_training_keeps_each_targets_episodes_and_warns_once_about_a_lost_target
     assert err.count("training episodes with target GarbageCan") == 1
     assert "does not find this target" in err and "greedy val" not in err
 
-    # The greedy val episodes are watched on their own: a loss that sampling hides.
+    # The greedy val episodes (unseen scenes) are watched on their own.
     t.target_window[garbage].append(1.0)
     t.val_target_window[garbage].extend([1.0] * 5 + [0.0] * 15)  # the last 15 are kept
     t.val_target_window[CATEGORIES.index("Sink")].extend([1.0] * 9)  # too few to judge

@@ -15,7 +15,7 @@ import random
 import signal
 import sys
 import time
-from collections import defaultdict, deque
+from collections import Counter, defaultdict, deque
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -213,6 +213,7 @@ class Trainer:
         self.notes: list[str] = []
         self._eval_env = None
         self._val_episodes = None
+        self._val_watched: set[str] = set()  # categories the greedy val window keeps
         self._warned_blind = False
 
     # ------------------------------------------------------------------ checkpoints
@@ -285,17 +286,16 @@ class Trainer:
         """Greedy SR/SPL/DTS on the first ``eval_episodes`` of the val list (spread over kinds)."""
         if self._val_episodes is None:
             self._val_episodes = episode_list("val", self.cfg.eval_episodes)
+            distinct = Counter(e.target for e in self._val_episodes)
+            self._val_watched = {c for c, n in distinct.items() if n >= VAL_TARGET_MIN_DISTINCT}
         agent = CrestAgent(
             self.policy, image_size=(self.cfg.render_size,) * 2, perception=self.detector
         )
         rng_state = torch.get_rng_state()
         records = run_episodes(self._eval_env_get(), agent, self._val_episodes)
         torch.set_rng_state(rng_state)  # eval draws nothing, but keep the stream exact anyway
-        distinct: dict[str, int] = {}
-        for e in self._val_episodes:
-            distinct[e.target] = distinct.get(e.target, 0) + 1
         for rec in records:
-            if distinct.get(rec["target"], 0) >= VAL_TARGET_MIN_DISTINCT:
+            if rec["target"] in self._val_watched:
                 window = self.val_target_window[CATEGORIES.index(rec["target"])]
                 window.append(float(rec["success"]))
         return summarize(records)
