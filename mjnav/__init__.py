@@ -28,6 +28,7 @@ _LAZY = {
     "ObjectNavEnv": "mjnav.env",
     "ShortestPathAgent": "mjnav.episodes",
     "RandomAgent": "mjnav.episodes",
+    "evaluate_agent": "mjnav.episodes",
     "scenes": "mjnav.scenes",
     "episodes": "mjnav.episodes",
     "metrics": "mjnav.metrics",
@@ -53,6 +54,7 @@ __all__ = [
     "RandomAgent",
     "ShortestPathAgent",
     "episodes",
+    "evaluate_agent",
     "metrics",
     "scenes",
 ]

@@ -11,7 +11,8 @@ import hashlib
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-#: The 22 target categories of VTNet's detector, in the order of ``mjnav.CATEGORIES`` (SPEC §2).
+#: The 22 target categories of VTNet's detector, in the order of ``mjnav.CATEGORIES``
+#: (docs/spec.md §2).
 CATEGORIES: tuple[str, ...] = (
     "AlarmClock",
     "Book",
@@ -41,7 +42,8 @@ CATEGORY_INDEX: dict[str, int] = {c: i for i, c in enumerate(CATEGORIES)}
 #: Scene kinds, in the order used for scene names and reports.
 KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
 
-#: Scenes of each kind, numbered 01..30, and the split each number range belongs to (SPEC §2).
+#: Scenes of each kind, numbered 01..30, and the split each number range belongs to
+#: (docs/spec.md §2).
 SCENES_PER_KIND = 30
 SPLIT_RANGES: dict[str, range] = {
     "train": range(1, 21),
@@ -120,7 +122,7 @@ def scene_seed(name: str, attempt: int = 0) -> int:
     return int.from_bytes(digest[:8], "little")
 
 
-#: Target categories per scene kind (SPEC §2, the AI2-THOR ObjectNav split VTNet uses).
+#: Target categories per scene kind (docs/spec.md §2, the AI2-THOR ObjectNav split VTNet uses).
 TARGETS_BY_KIND: dict[str, tuple[str, ...]] = {
     "kitchen": (
         "Pot",

@@ -12,7 +12,7 @@ from pathlib import Path
 _HANDOFFS = {
     "record": ("mjnav.commands.record", "viz", "record episodes to a Rerun .rrd file"),
     "train": ("agents.crest.train", "agent", "train CResT (or a baseline) with RL"),
-    "eval": ("agents.crest.evaluate", "agent", "evaluate a checkpoint or a reference agent"),
+    "eval": ("mjnav.commands.evaluate", None, "score any agent on a fixed episode list (Table 1)"),
     "bench": (
         "mjnav.commands.bench",
         None,

@@ -22,7 +22,7 @@ class ObjectNavConfig:
     render_size: int = 224
     """Side of the square egocentric image in pixels."""
     step_limit: int | None = None
-    """The env's own step limit; None means 200 in living rooms and 100 elsewhere (SPEC §3).
+    """The env's own step limit; None means 200 in living rooms and 100 elsewhere (docs/spec.md §3).
     (``gym.make(step_limit=N)`` is consumed by Gymnasium, which wraps a ``TimeLimit`` on
     top: that can shorten episodes, never lengthen them; use ``step_limit`` for longer ones.)"""
     step_penalty: float = -0.001

@@ -1,9 +1,9 @@
 """Navigation metrics as pure functions: SR, SPL, DTS, the L>=5 subset and the paper's Table 1.
 
 An episode record is any mapping with ``success`` (bool), ``episode_length`` (actions taken,
-including the final DONE), ``optimal_length`` (shortest-path actions plus 1 for DONE, SPEC §6),
-``distance_to_success`` (metres at the end) and, for per-kind summaries, ``scene``. DTS averages
-the finite distances only (``mean``).
+including the final DONE), ``optimal_length`` (shortest-path actions plus 1 for DONE,
+docs/spec.md §6), ``distance_to_success`` (metres at the end) and, for per-kind summaries,
+``scene``. DTS averages the finite distances only (``mean``).
 """
 
 from __future__ import annotations

@@ -51,7 +51,7 @@ def category_table(instance_category: Sequence[int]) -> np.ndarray:
 
 
 def detections(instance: np.ndarray, instance_category: np.ndarray) -> np.ndarray:
-    """Ground-truth detector: per category the largest instance in the frame (SPEC §5).
+    """Ground-truth detector: per category the largest instance in the frame (docs/spec.md §5).
 
     Args:
         instance: (H, W) target-instance id per pixel, -1 elsewhere.

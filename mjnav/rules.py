@@ -1,4 +1,4 @@
-"""The agent's rules (SPEC §3): its actions, its body and how each action changes an exact pose.
+"""The agent's rules (docs/spec.md §3): its actions, its body and how each action moves a pose.
 
 Pure Python: the env's ``step``, the A* of ``mjnav.navigation`` and the oracle all move poses
 with ``LatticePose.after``; only collisions (``NavMesh.can_move``) need the scene.
@@ -38,7 +38,7 @@ DEFAULT_MAX_STEPS: dict[str, int] = {
 
 
 class Action(enum.IntEnum):
-    """The six ObjectNav actions (SPEC §3), as ``Discrete(6)`` indices."""
+    """The six ObjectNav actions (docs/spec.md §3), as ``Discrete(6)`` indices."""
 
     MOVE_AHEAD = 0
     """Translate 0.25 m along the heading; blocked moves leave the pose unchanged."""

@@ -189,7 +189,7 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
     for i, (rect, skirt) in enumerate(zip(boxes, skirts, strict=True)):
         _box(wb, f"wall_{i}", rect, 0.0, WALL_HEIGHT, material="wall", group=GROUP_STRUCTURE)
         _box(wb, f"skirting_{i}", skirt, 0.0, 0.08, material="skirting", group=GROUP_STRUCTURE)
-    # Lights: no shadows (SPEC §1: shadows cost ~5x on a CPU).
+    # Lights: no shadows (docs/spec.md §1: shadows cost ~5x on a CPU).
     cx, cy = w / 2, d / 2
     wb.add(
         "light",
@@ -259,7 +259,7 @@ def _settings(root: mjcf.RootElement, render_size: int) -> None:
     root.option.flag.gravity = "disable"
     q = root.visual.quality
     # No shadows, no MSAA, coarse tessellation: each costs up to several x on a CPU rasteriser
-    # (SPEC §1). Stacks 2 instead of 6 make a 64 px frame of kitchen_01 ~30% cheaper (its 41
+    # (docs/spec.md §1). Stacks 2 instead of 6 make a 64 px frame of kitchen_01 ~30% cheaper (its 41
     # cylinders were half the frame) and change 0.03% of its pixels (docs/performance.md).
     q.shadowsize, q.offsamples, q.numslices, q.numstacks, q.numquads = 0, 0, 12, 2, 1
     g = root.visual.get_children("global")

@@ -8,10 +8,11 @@ visibility is one batch of ``mj_multiRay`` calls from the camera. The camera pos
 
 from __future__ import annotations
 
-import contextlib
+import atexit
 import copy
 import math
 import os
+import weakref
 
 import mujoco
 import numpy as np
@@ -52,6 +53,20 @@ _SHARED_GL: _render.Renderer | None = None
 #: Compiled models per scene recipe (``Scene.key``), so that a scene met again in this process
 #: skips composing and compiling its MJCF (about 200 ms); about 0.1 MB each.
 _MODELS: SceneCache[mujoco.MjModel] = SceneCache(256)
+#: Every simulator not yet closed: closed at interpreter exit, before the modules and
+#: dm_control's GL contexts are torn down (a script that never calls ``env.close()`` would
+#: otherwise see ``Exception ignored in Simulator.__del__`` once per compiled scene).
+_LIVE: weakref.WeakSet[Simulator] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_live_simulators() -> None:
+    # Registered after dm_control's own exit hooks (imported above), so it runs before them.
+    for sim in list(_LIVE):
+        try:  # noqa: SIM105 - best effort at exit, and no module global (see __del__)
+            sim.close()
+        except Exception:
+            pass
 
 
 def _compile(scene: Scene) -> mujoco.MjModel:
@@ -155,6 +170,7 @@ class Simulator:
         self._ray_groups = np.zeros(6, dtype=np.uint8)
         self._ray_groups[[GROUP_OBJECTS, GROUP_STRUCTURE]] = 1
         self.pose = Pose(0.0, 0.0, 0.0, 0.0)
+        _LIVE.add(self)
 
     # ------------------------------------------------------------------------- indexing
 
@@ -244,7 +260,7 @@ class Simulator:
         max_distance: float | None = VISIBILITY_DISTANCE,
         in_frustum: bool = True,
     ) -> list[int]:
-        """Instances visible from `pose` (SPEC §4).
+        """Instances visible from `pose` (docs/spec.md §4).
 
         An instance is visible when one of its probe points is inside the camera frustum (skipped
         when ``in_frustum`` is False), within ``max_distance`` horizontally of the agent's axis (no
@@ -483,5 +499,9 @@ class Simulator:
             self.physics = None
 
     def __del__(self):
-        with contextlib.suppress(Exception):
+        # No module globals here (``contextlib`` may already be None when a leftover
+        # simulator is collected during interpreter shutdown).
+        try:  # noqa: SIM105
             self.close()
+        except Exception:
+            pass

@@ -55,7 +55,7 @@ def test_train_then_eval_the_checkpoint_through_the_cli(tmp_path, capsys):
     assert "not found" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("command", ["train", "eval"])
+@pytest.mark.parametrize("command", ["train"])
 def test_a_missing_agent_extra_is_named(capsys, monkeypatch, command):
     monkeypatch.setitem(cli._EXTRAS, "agent", ("no_such_torch_for_mjnav",))
     assert main([command, "--out", "x"]) == 2

@@ -36,7 +36,7 @@ def test_ctrl_c_keeps_completed_episodes(tmp_path, monkeypatch, capsys):
     path = tmp_path / "interrupted.rrd"
     made = {}
 
-    def fake_make_agent(spec, env, seed=None):
+    def fake_make_agent(spec, env, seed=None, kwargs=None):
         probe = mjnav.ShortestPathAgent(env)
         env.reset(seed=0)
         # Interrupt three actions into the second episode.

@@ -3,6 +3,7 @@ checkpoint round trip and the shipped detector's quality on unseen test scenes."
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -270,3 +271,135 @@ def test_average_precision_and_objectnav_rates_on_known_cases(frames):
         ]
         == 1.0
     )
+
+
+def test_a_run_from_pixels_never_asks_the_env_for_ground_truth(tmp_path, monkeypatch):
+    """Training (its envs and its periodic eval) and ``mjnav eval`` of a learned-perception run
+    observe rgb and target only: any request for depth, segmentation or ground-truth detections
+    fails the run here."""
+    from mjnav.observations import Sensors
+
+    real = Sensors.observe
+    asked: set[str] = set()
+
+    def observe(self, pose, keys, target):
+        asked.update(keys)
+        privileged = set(keys) - {"rgb", "target"}
+        assert not privileged, f"a from-pixels run asked the env for {sorted(privileged)}"
+        return real(self, pose, keys, target)
+
+    monkeypatch.setattr(Sensors, "observe", observe)
+    det_path = _detector().save(tmp_path / "det.pt")
+    out = tmp_path / "run"
+    argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", "32", "--perception"]
+    argv += [str(det_path), "--eval-every", "1", "--eval-episodes", "1", "--eval-max-steps", "3"]
+    assert train.main(argv) == 0
+    ev = ["--checkpoint", str(out / "last.pt"), "--episodes", "2", "--max-steps", "3", "--quiet"]
+    assert crest_eval.main(ev) == 0
+    assert asked == {"rgb", "target"}
+
+
+def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
+    """With a ``PoseCache`` the observations are bit-identical to the detector's on every
+    frame; a pose seen again is a hit and skips the network."""
+    from agents.crest.perception.wrapper import PoseCache
+
+    det = _detector()  # the cached env's (the plain env has its own, with the same weights)
+    calls = {"n": 0}
+    real = det.predict
+
+    def predict(rgb):
+        calls["n"] += 1
+        return real(rgb)
+
+    monkeypatch.setattr(det, "predict", predict)
+    make = lambda: gym.make(  # noqa: E731
+        mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
+    )
+    cache = PoseCache(1000)
+    plain, cached = LearnedDetections(make(), _detector()), LearnedDetections(make(), det, cache)
+    try:
+        # Left, right, left, right, then a full turn twice: poses seen again and again.
+        actions = [1, 2, 1, 2, 0, 2, 2, 2, 2, 2, 2, 2, 2]
+        a, _ = plain.reset(seed=4)
+        b, _ = cached.reset(seed=4)
+        for action in actions:
+            for key in ("detections", "detection_features"):
+                np.testing.assert_array_equal(a[key], b[key])
+            a, *_ = plain.step(action)
+            b, *_ = cached.step(action)
+        assert cache.hits >= 4 and calls["n"] == cache.misses < len(actions) + 1
+        b["detections"][:] = 7  # an observation never shares memory with the cache
+        assert not (cache.get(next(iter(cache._data)))[0] == 7).any()
+    finally:
+        plain.close()
+        cached.close()
+    with pytest.raises(ValueError, match="max_entries"):
+        PoseCache(0)
+
+
+def test_near_target_frames_are_deterministic_and_see_more_targets():
+    kw = {"frames_per_scene": 12, "size": 32, "scenes": ["bedroom_21"], "seed": 5}
+    near = dataset.generate("val", near=1.0, progress=False, **kw)
+    again = dataset.generate("val", near=1.0, progress=False, **kw)
+    uniform = dataset.generate("val", progress=False, **kw)
+    np.testing.assert_array_equal(near["rgb"], again["rgb"])
+    assert float(near["near"]) == 1.0 and float(uniform["near"]) == 0.0
+    assert near["visible"].sum() > uniform["visible"].sum()
+    with pytest.raises(ValueError, match="near must be a fraction"):
+        dataset.generate("val", near=1.5, progress=False, **kw)
+
+
+def test_breakdown_per_category_and_by_size(frames):
+    gt, vis, seg = frames["detections"], frames["visible"], frames["segmentation"]
+    per, sizes = det_eval.breakdown(gt, vis, seg)
+    assert sum(b["pairs"] for b in sizes) == int(vis.sum())
+    assert sum(v["visible_pairs"] for v in per.values()) == int(vis.sum())
+    for row in per.values():  # the ground truth finds every category it sees, and no other
+        assert row["false_detection_rate"] in (None, 0.0)
+    silent = np.zeros_like(gt)
+    per0, sizes0 = det_eval.breakdown(silent, vis, seg)
+    assert all(b["recall"] in (None, 0.0) for b in sizes0)
+    assert all(v["recall_at_success"] in (None, 0.0) for v in per0.values())
+
+
+def test_workers_hand_the_policy_the_detectors_backbone_map(tmp_path):
+    """With the policy's frozen CNN being the detector's backbone, the env's ``rgb_features``
+    equal the map the policy would compute itself, and a run trains on them."""
+    from agents.crest.perception.wrapper import MAP_KEY
+    from agents.crest.rl.envs import shares_backbone_map
+    from agents.crest.rl.presets import resolve
+
+    det_path = _detector().save(tmp_path / "det.pt")
+    model = {"backbone_weights": str(det_path), "freeze_backbone": True, "backbone": "light"}
+    cfg = resolve("quick", {"render_size": 32, "perception": str(det_path), "model": model})
+    det = Detector.load(det_path)
+    assert shares_backbone_map(cfg, det)
+    assert not shares_backbone_map(dataclasses.replace(cfg, render_size=64), det)
+    other = {**cfg.model, "global_grid": 2}
+    assert not shares_backbone_map(dataclasses.replace(cfg, model=other), det)
+    env = LearnedDetections(
+        gym.make(
+            mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
+        ),
+        det,
+        backbone_map=True,
+    )
+    try:
+        obs, _ = env.reset(seed=2)
+        assert env.observation_space.contains(obs)
+        policy = make_policy("crest", env.observation_space, env.action_space, **cfg.model)
+        batch = {k: np.asarray(v)[None] for k, v in obs.items()}
+        given = policy.precompute(batch)
+        own = policy.precompute({k: v for k, v in batch.items() if k != MAP_KEY})
+        assert "rgb" not in given and "rgb" not in own
+        torch.testing.assert_close(
+            torch.as_tensor(given[MAP_KEY]), own[MAP_KEY], rtol=1e-5, atol=1e-5
+        )
+    finally:
+        env.close()
+    out = tmp_path / "run"
+    argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", "32", "--perception"]
+    argv += [str(det_path), "--model", f"backbone_weights={det_path}"]
+    assert train.main(argv) == 0
+    assert ckpt.load(out / "last.pt")["step"] == 32

@@ -1,4 +1,4 @@
-"""The Gymnasium env: the rules of SPEC §3-5 and Gymnasium's contract."""
+"""The Gymnasium env: the rules of docs/spec.md §3-§5 and Gymnasium's contract."""
 
 from __future__ import annotations
 

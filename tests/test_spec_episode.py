@@ -1,6 +1,6 @@
-"""SPEC §3 episode rules: step penalty on every kind of step, step limits by scene kind (200 in
-living rooms, 100 elsewhere) with truncation exactly at the limit, the ``step_limit`` override,
-and an unsuccessful DONE terminating with the step penalty."""
+"""docs/spec.md §3 episode rules: step penalty on every kind of step, step limits by scene kind
+(200 in living rooms, 100 elsewhere) with truncation exactly at the limit, the ``step_limit``
+override, and an unsuccessful DONE terminating with the step penalty."""
 
 from __future__ import annotations
 
@@ -61,7 +61,7 @@ def test_step_limit_override_and_failed_done():
             _, _, term, trunc, _ = e.step(Action.ROTATE_RIGHT)
             assert not term and trunc == (t == 7)
         _, info = e.reset(seed=1)
-        # The start is never a success state (SPEC §3), so an immediate DONE fails.
+        # The start is never a success state (docs/spec.md §3), so an immediate DONE fails.
         _, r, term, trunc, info = e.step(Action.DONE)
         assert term and not trunc and not info["success"]
         assert r == pytest.approx(-0.001, abs=1e-12)

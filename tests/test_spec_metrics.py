@@ -1,4 +1,4 @@
-"""SPEC §6 metrics on hand-computed records: SR, SPL (lengths include DONE), the L>=5 subset
+"""docs/spec.md §6 metrics on hand-computed records: SR, SPL (lengths include DONE), the L>=5 subset
 (l_i >= 5, so l = 5 is in and l = 4 is out), and DTS with an unreachable (infinite) distance."""
 
 from __future__ import annotations

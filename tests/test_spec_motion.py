@@ -1,4 +1,4 @@
-"""SPEC §3 motion and camera, checked against the compiled model with the test's own geometry.
+"""docs/spec.md §3 motion and camera, checked on the compiled model with the test's own geometry.
 
 - MOVE_AHEAD moves exactly 0.25 m along the heading at all 8 headings, or, when the agent's 0.2 m
   disc would touch an obstacle on the way, leaves the pose unchanged and fails; the clearance is
@@ -84,7 +84,7 @@ def open_spot(geo: Geometry, margin: float) -> tuple[float, float]:
 
 
 def test_move_ahead_is_exactly_a_quarter_metre_at_every_heading(env, geo):
-    """Eight headings, diagonals included, from a spot with room all around (SPEC §3)."""
+    """Eight headings, diagonals included, from a spot with room all around (docs/spec.md §3)."""
     x, y = open_spot(geo, RADIUS + STEP + 0.05)
     for k in range(8):
         for pitch in (0.0, 60.0):

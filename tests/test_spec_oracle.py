@@ -1,4 +1,4 @@
-"""SPEC §6: optimal lengths on the env's own action graph.
+"""docs/spec.md §6: optimal lengths on the env's own action graph.
 
 For short episodes of every scene kind, a brute-force breadth-first search that drives the env
 itself (``reset(options={"start_pose": ...})`` then one ``step``, for every action from every

@@ -1,4 +1,4 @@
-"""SPEC §3-§5, the 1.5 m rule, checked against an independent visibility oracle.
+"""docs/spec.md §3-§5, the 1.5 m rule, checked against an independent visibility oracle.
 
 The oracle here is written from the spec, not from ``mjnav``'s code: instances are the compiled
 model's root bodies named ``{Category}_{n}``, their points are their geoms' centres, the camera
@@ -260,7 +260,8 @@ def test_each_rule_decides_some_cases(cases):
 
 @pytest.mark.parametrize("cls", CLASSES)
 def test_done_success_matches_independent_visibility(env, cases, cls):
-    """DONE succeeds iff an instance of the target is visible (SPEC §4); reward +5 or -0.001."""
+    """DONE succeeds iff an instance of the target is visible (docs/spec.md §4); reward +5 or
+    -0.001."""
     wrong = []
     for scene, c, pose, target, expect in cases:
         if c != cls:
@@ -277,7 +278,7 @@ def test_done_success_matches_independent_visibility(env, cases, cls):
 
 @pytest.mark.parametrize("cls", ["visible", "fov_edge", "range", "fov", "ray"])
 def test_distance_to_success_is_zero_iff_visible(env, cases, cls):
-    """``distance_to_success`` is 0 exactly when the target is visible (SPEC §5)."""
+    """``distance_to_success`` is 0 exactly when the target is visible (docs/spec.md §5)."""
     for scene, c, pose, target, expect in cases:
         if c != cls:
             continue
@@ -344,7 +345,7 @@ def test_target_at_1_4_m_succeeds_and_at_1_6_m_fails(env, oracles, scene):
 
 
 def test_done_on_last_allowed_step_counts(oracles, env):
-    """DONE as the step-limit-th action still terminates with success and +5 (SPEC §3)."""
+    """DONE as the step-limit-th action still terminates with success and +5 (docs/spec.md §3)."""
     scene = SCENES[0]
     cat, (near, _) = small_instance(oracles[scene], env, scene)
     limit = 200 if scene.startswith("living_room") else 100
@@ -405,10 +406,10 @@ def _bbox(mask: np.ndarray, h: int, w: int):
 
 def test_detections_pick_the_largest_instance():
     """The four burners of a stove seen at an angle: nearer ones look larger. The StoveBurner row
-    must be the box and area of the largest one (SPEC §5), found here as the largest connected
-    blob of the category's segmentation, where each blob holds exactly one burner (checked by
-    projecting the burners' points with the test's own pinhole). Every category in view must
-    also have a row whose box lies within its pixels' box, and absent ones a zero row."""
+    must be the box and area of the largest one (docs/spec.md §5), found here as the largest
+    connected blob of the category's segmentation, where each blob holds exactly one burner
+    (checked by projecting the burners' points with the test's own pinhole). Every category in
+    view must also have a row whose box lies within its pixels' box, and absent ones a zero row."""
     from scipy import ndimage
 
     size, scene, cat = 64, "kitchen_02", "StoveBurner"

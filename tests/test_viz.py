@@ -201,7 +201,8 @@ def test_training_blueprint_one_plot_per_scale(tmp_path):
         assert f"- $origin/{counter}" in tabs.contents[2].contents
     # The time panel opens on the training timeline, following the newest data (the run's end).
     assert bp.time_panel.timeline == "train_step"
-    assert str(bp.time_panel.play_state).lower().endswith("following")
+    if hasattr(bp.time_panel, "play_state"):  # rerun-sdk < 0.46 (0.46 lets the viewer choose)
+        assert str(bp.time_panel.play_state).lower().endswith("following")
     # It serializes (the viewer-side checks, e.g. a valid active tab, run on save).
     bp.save("mjnav-train", tmp_path / "train.rbl")
     episode_blueprint(follow=True).save("mjnav", tmp_path / "episode.rbl")

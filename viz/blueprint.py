@@ -2,7 +2,21 @@
 
 from __future__ import annotations
 
+import inspect
+from typing import Any
+
 import rerun.blueprint as rrb
+
+#: rerun-sdk 0.41-0.45 let a blueprint set the time panel's play state; 0.46 dropped it (the
+#: viewer then opens a file paused on its last frame, where the whole path is drawn).
+_HAS_PLAY_STATE = "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters
+
+
+def _time_panel(play_state: str, **kwargs: Any) -> rrb.TimePanel:
+    """``rrb.TimePanel`` with ``play_state`` where this rerun-sdk still takes it."""
+    if _HAS_PLAY_STATE:
+        kwargs["play_state"] = play_state
+    return rrb.TimePanel(**kwargs)
 
 
 def _episode_views() -> tuple[rrb.Container, rrb.Container]:
@@ -71,20 +85,21 @@ EPISODE_FPS = 5.0
 def episode_blueprint(*, follow: bool = False) -> rrb.Blueprint:
     """3D scene, ego view, top-down map, depth, segmentation, reward plots and the action log.
 
-    The file opens playing the ``step`` timeline at ``EPISODE_FPS``; with `follow` it opens on
-    the last frame instead (the whole path drawn: what the README's screenshot shows).
+    With rerun-sdk < 0.46 the file opens playing the ``step`` timeline at ``EPISODE_FPS``, and
+    with `follow` on the last frame instead (the whole path drawn: what the README's screenshot
+    shows); from 0.46 the viewer chooses (it opens a file on its last frame).
     """
     scene, ego = _episode_views()
     return rrb.Blueprint(
         rrb.Horizontal(scene, ego, column_shares=[1, 1]),
-        rrb.TimePanel(
+        _time_panel(
+            "following" if follow else "playing",
             state="expanded",
             timeline="step",
             fps=EPISODE_FPS,
-            play_state="following" if follow else "playing",
         ),
-        rrb.SelectionPanel(expanded=False),
-        rrb.BlueprintPanel(expanded=False),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
     )
 
 
@@ -163,7 +178,7 @@ def training_blueprint() -> rrb.Blueprint:
             _other_curves(),
             active_tab=0,
         ),
-        rrb.TimePanel(state="collapsed", timeline="train_step", play_state="following"),
-        rrb.SelectionPanel(expanded=False),
-        rrb.BlueprintPanel(expanded=False),
+        _time_panel("following", state="collapsed", timeline="train_step"),
+        rrb.SelectionPanel(state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
     )

@@ -31,7 +31,7 @@ from mjnav.rules import EYE_HEIGHT, Action
 from viz.rrd import RrdWriter
 from viz.scene import annotation_context, encode_image, render_map, room_geometry, world_of
 
-#: Vertical field of view of the egocentric camera (SPEC §3).
+#: Vertical field of view of the egocentric camera (docs/spec.md §3).
 FOV_Y_DEG = 90.0
 #: Height of the logged trajectory above the floor, so it is not hidden in the floor box.
 PATH_Z = 0.03

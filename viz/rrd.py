@@ -11,13 +11,29 @@ disk in ``<path>.partial`` (valid, without footer).
 
 from __future__ import annotations
 
+import atexit
 import os
 import uuid
+import weakref
 from pathlib import Path
 from typing import Any
 
 import rerun as rr
 import rerun.blueprint as rrb
+
+#: Writers not yet closed: finalized at interpreter exit (rerun's own exit hooks, registered
+#: when rerun was imported above, run after this one), so that a script that never calls
+#: ``close()`` still leaves a valid file with its committed episodes, and no warning.
+_OPEN: weakref.WeakSet[RrdWriter] = weakref.WeakSet()
+
+
+@atexit.register
+def _close_open_writers() -> None:
+    for writer in list(_OPEN):
+        try:  # noqa: SIM105 - best effort at exit
+            writer.close()
+        except Exception:
+            pass
 
 
 class RecordingPathError(OSError):
@@ -97,6 +113,7 @@ class RrdWriter:
         self._pending: list[tuple[dict[str, int], str, Any, bool]] = []
         self.units = 0
         self.closed = False
+        _OPEN.add(self)
 
     # ------------------------------------------------------------------------- logging
 

@@ -135,7 +135,7 @@ def _shipped_agent(out: Path, has_viz: bool) -> list[str]:
     lines = ["", f"Shipped agent: {SHIPPED}"]
     print(f"[5/5] the shipped agent {SHIPPED.name}: its test-list row, and 2 recorded episodes")
     if SHIPPED_TEST.is_file():
-        from agents.crest.evaluate import format_result
+        from mjnav.episodes.scoring import format_result
 
         table = format_result(json.loads(SHIPPED_TEST.read_text()))
         print(table)

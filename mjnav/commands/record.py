@@ -8,12 +8,12 @@ import signal
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 
 from mjnav import ENV_ID, OBSERVATION_KEYS
+from mjnav.episodes.registry import AGENT_SPECS, make_agent, parse_agent_kwargs
 
 if TYPE_CHECKING:
     from viz.wrapper import RerunRecorder
@@ -23,35 +23,6 @@ PROG = "mjnav record"
 
 #: Starts drawn per recorded episode before ``--min-optimal`` gives up.
 MAX_DRAWS = 200
-
-
-def make_agent(spec: str, env: gym.Env, seed: int | None = None) -> Any:
-    """An agent from its command-line spec: ``random``, ``oracle`` or ``checkpoint:PATH``.
-
-    Raises:
-        ValueError: for an unknown spec or a missing checkpoint file.
-        ImportError: when ``checkpoint:`` is used but the CResT agent code is unavailable.
-    """
-    from mjnav.episodes import RandomAgent, ShortestPathAgent
-
-    if spec == "random":
-        return RandomAgent(env.action_space.n, seed=seed)
-    if spec == "oracle":
-        return ShortestPathAgent(env)
-    if spec.startswith("checkpoint:"):
-        path = spec.split(":", 1)[1]
-        if not path or not Path(path).exists():
-            raise ValueError(f"checkpoint file not found: {path!r} (give --agent checkpoint:PATH)")
-        try:
-            from agents.crest.agent import load_agent
-        except ImportError as err:
-            raise ImportError(
-                "--agent checkpoint:PATH needs the CResT agent (agents.crest.agent.load_agent) "
-                "and torch: "
-                f"install the agent extra (`pip install 'mjnav[agent]'`) in a full checkout ({err})"
-            ) from err
-        return load_agent(path, env)
-    raise ValueError(f"unknown agent {spec!r}; valid: random, oracle, checkpoint:PATH")
 
 
 @dataclass(frozen=True)
@@ -86,6 +57,7 @@ def open_recording(
     map_size: int = 512,
     depth: bool = True,
     segmentation: bool = True,
+    agent_kwargs: dict[str, Any] | None = None,
 ) -> tuple[RerunRecorder, Any]:
     """The recording env (a ``RerunRecorder`` writing `out`) and the agent from spec `agent`.
 
@@ -93,6 +65,9 @@ def open_recording(
         RecordingPathError: `out` cannot be written (checked before any scene is built).
         ValueError: bad arguments, scene names or agent spec.
         ImportError: ``checkpoint:`` without the agent extra.
+
+    The agent spec is ``mjnav.episodes.registry``'s (``random``, ``oracle``,
+    ``checkpoint:PATH`` or ``PKG.MODULE:NAME`` with ``agent_kwargs``).
     """
     if not 0 <= jpeg_quality <= 100:
         raise ValueError("--jpeg-quality must be in 0..100 (0 = raw)")
@@ -111,7 +86,11 @@ def open_recording(
         render_mode="rgb_array",
         **kwargs,
     )
-    actor = make_agent(agent, base, seed)
+    try:
+        actor = make_agent(agent, base, seed=seed, kwargs=agent_kwargs)
+    except BaseException:
+        base.close()
+        raise
     env = RerunRecorder(
         base,
         out,
@@ -258,8 +237,13 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         default="kitchen_01",
         help="scene name (kitchen_01) or split (train, val, test, all)",
     )
+    p.add_argument("--agent", default="oracle", help=f"{AGENT_SPECS} (default: oracle)")
     p.add_argument(
-        "--agent", default="oracle", help="random | oracle | checkpoint:PATH (default: oracle)"
+        "--agent-kwargs",
+        nargs="*",
+        default=[],
+        metavar="KEY=VALUE",
+        help="keyword arguments for a PKG.MODULE:NAME agent (Python literals or strings)",
     )
     p.add_argument("--episodes", type=int, default=1, help="number of episodes (default: 1)")
     p.add_argument(
@@ -332,6 +316,7 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
             map_size=args.map_size,
             depth=not args.no_depth,
             segmentation=not args.no_segmentation,
+            agent_kwargs=parse_agent_kwargs(args.agent_kwargs),
         )
     except (RecordingPathError, ValueError, ImportError) as err:
         print(f"error: {err}", file=sys.stderr)

@@ -10,7 +10,7 @@ from mjnav.geometry import Wall
 
 WALL_HEIGHT = 2.6
 WALL_THICKNESS = 0.1
-#: Side-length ranges per kind in metres (SPEC §2).
+#: Side-length ranges per kind in metres (docs/spec.md §2).
 ROOM_SIZES: dict[str, tuple[float, float]] = {
     "kitchen": (4.0, 7.0),
     "living_room": (5.0, 9.0),

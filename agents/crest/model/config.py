@@ -33,7 +33,7 @@ def _unit_interval(name: str, value: float) -> None:
 class CrestConfig:
     """Hyper-parameters of the CResT agent and its baselines.
 
-    Defaults are the paper's CResT (Sec. 3, 4.1) on VTNet's sizes (SPEC §7). Fields an
+    Defaults are the paper's CResT (Sec. 3, 4.1) on VTNet's sizes (docs/spec.md §7). Fields an
     architecture does not use are ignored by it (e.g. ``connections`` for ``savn``).
     """
 

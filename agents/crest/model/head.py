@@ -1,4 +1,4 @@
-"""The navigation head: VTNet's A3C-LSTM actor-critic on the visual tokens (SPEC §7).
+"""The navigation head: VTNet's A3C-LSTM actor-critic on the visual tokens (docs/spec.md §7).
 
 tokens [B, n, d] -> per-token MLP d-128-64 (ReLU) -> flatten   (the state representation)
 prev action (probs of the last step, or one-hot) -> ReLU(Linear(A -> 64))
@@ -21,7 +21,7 @@ def norm_col_init(weight: Tensor, std: float = 1.0) -> Tensor:
 
 
 class NavigationHead(nn.Module):
-    """State representation -> LSTM -> actor and critic (VTNet's ``a3clstm``, SPEC §7)."""
+    """State representation -> LSTM -> actor and critic (VTNet's ``a3clstm``, docs/spec.md §7)."""
 
     def __init__(
         self,

@@ -75,6 +75,15 @@ class CrestPolicy(RecurrentPolicy):
         if g is None or "rgb" not in obs:
             return dict(obs)
         out = {k: v for k, v in obs.items() if k != "rgb"}
+        if RGB_FEATURES in obs:  # the env's detector already ran this CNN (shares_backbone_map)
+            fmap = torch.as_tensor(obs[RGB_FEATURES], device=self.device)
+            if tuple(fmap.shape[-3:]) != (g.backbone.out_channels, *g.grid):
+                raise ValueError(
+                    f"{RGB_FEATURES} of shape {tuple(fmap.shape[-3:])} do not fit the global "
+                    f"feature's CNN map {(g.backbone.out_channels, *g.grid)}"
+                )
+            out[RGB_FEATURES] = fmap
+            return out
         rgb = torch.as_tensor(obs["rgb"], device=self.device)
         lead = rgb.shape[:-3]
         with torch.no_grad():
@@ -91,6 +100,8 @@ class CrestPolicy(RecurrentPolicy):
         if g is None or "rgb" not in out:
             return out
         out.pop("rgb")
+        if RGB_FEATURES in out:  # given by the env (shares_backbone_map)
+            return out
         out[RGB_FEATURES] = ((g.backbone.out_channels, *g.grid), torch.float32)
         return out
 

@@ -1,4 +1,4 @@
-"""The recurrent policy interface every variant offers to RL code, and its state (SPEC §7).
+"""The recurrent policy interface every variant offers to RL code, and its state (docs/spec.md §7).
 
 The interface (``RecurrentPolicy``) works on batches, or on sequences [T, B] for recurrent PPO:
 the visual encoder runs once over all T*B frames; the LSTM steps through T, resetting the state

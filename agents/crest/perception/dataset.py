@@ -9,7 +9,7 @@ the val and test scenes, so the detector is scored on rooms it never saw. Each f
 - ``segmentation`` int8 [N, S, S], the category index per pixel, -1 elsewhere (the env's key);
 - ``depth`` float16 [N, S, S], metres;
 - ``detections`` float32 [N, 22, 6], the env's ground-truth rows (largest instance per category);
-- ``visible`` bool [N, 22], the 1.5 m success rule per category at that pose (SPEC section 4);
+- ``visible`` bool [N, 22], the 1.5 m success rule per category at that pose (docs/spec.md §4);
 - ``scene`` int16 [N] (index into ``scenes``) and ``pose`` float32 [N, 4] (x, y, yaw, pitch).
 
 One ``.npz`` per split (``np.savez_compressed``, written atomically) with ``scenes``, ``size``
@@ -47,7 +47,9 @@ ARRAYS: tuple[str, ...] = (
 )
 
 
-def scene_frames(name: str, count: int, size: int, seed: int) -> dict[str, np.ndarray]:
+def scene_frames(
+    name: str, count: int, size: int, seed: int, near: float = 0.0
+) -> dict[str, np.ndarray]:
     """Render ``count`` labelled frames of one scene from random reachable lattice poses.
 
     Args:
@@ -55,6 +57,9 @@ def scene_frames(name: str, count: int, size: int, seed: int) -> dict[str, np.nd
         count: Frames to render.
         size: Image side in pixels.
         seed: Base seed; the scene's own stream is ``(seed, scene index)``.
+        near: Fraction of the frames taken near a target (``near_pose``): a category present
+            drawn uniformly (so a rare category is as frequent as a common one), then a
+            reachable point within the success distance of one of its instances, facing it.
 
     Returns:
         The per-frame arrays of the module docstring (without ``scene``).
@@ -86,6 +91,8 @@ def scene_frames(name: str, count: int, size: int, seed: int) -> dict[str, np.nd
             x, y = pts[int(rng.integers(len(pts)))]
             yaw = int(rng.integers(8)) * YAW_STEP
             pitch = pitches[int(rng.integers(len(pitches)))] * PITCH_STEP
+            if near and rng.random() < near:
+                x, y, yaw = near_pose(sim, pts, present, rng, (x, y, yaw))
             lp = LatticePose.at(float(x), float(y), yaw, pitch)
             sim.set_pose(lp.pose())
             frames = sim.render(rgb=True, depth=True, segmentation=True)
@@ -103,6 +110,41 @@ def scene_frames(name: str, count: int, size: int, seed: int) -> dict[str, np.nd
         world.close()
 
 
+def near_pose(
+    sim: Any,
+    pts: np.ndarray,
+    present: Sequence[int],
+    rng: np.random.Generator,
+    fallback: tuple[float, float, float],
+) -> tuple[float, float, float]:
+    """A reachable (x, y, yaw) within the success distance of a random target instance.
+
+    The category is drawn uniformly from ``present``, then one of its instances, then a
+    reachable lattice point within 1.5 m (horizontal) of one of the instance's probe points;
+    the heading faces the instance's centre, or one 45-degree step off it (a third of the time
+    each way) so that the object also lands near the image's edges.
+
+    Returns:
+        ``fallback`` when no reachable point is that close to the chosen instance.
+    """
+    from mjnav.rules import VISIBILITY_DISTANCE, YAW_STEP
+
+    cat = present[int(rng.integers(len(present)))]
+    insts = [i for i, c in enumerate(sim.instance_category) if c == cat]
+    probe = sim.instance_points[insts[int(rng.integers(len(insts)))]]
+    d = np.min(
+        np.hypot(pts[:, None, 0] - probe[None, :, 0], pts[:, None, 1] - probe[None, :, 1]), 1
+    )
+    close = np.flatnonzero(d <= VISIBILITY_DISTANCE)
+    if not len(close):
+        return fallback
+    x, y = pts[close[int(rng.integers(len(close)))]]
+    centre = probe.mean(axis=0)
+    facing = round(np.degrees(np.arctan2(centre[1] - y, centre[0] - x)) / YAW_STEP)
+    facing += int(rng.integers(3)) - 1
+    return float(x), float(y), (facing % 8) * YAW_STEP
+
+
 def generate(
     split: str,
     *,
@@ -111,6 +153,7 @@ def generate(
     seed: int = 0,
     scenes: Sequence[str] | None = None,
     progress: bool = True,
+    near: float = 0.0,
 ) -> dict[str, Any]:
     """All frames of one split, scene after scene.
 
@@ -121,6 +164,7 @@ def generate(
         seed: Base seed (frames depend only on it, the split and the scene).
         scenes: A subset of the split's scenes (tests); None: all of them.
         progress: Show a tqdm bar on stderr.
+        near: Fraction of frames taken near a target (``scene_frames``).
 
     Returns:
         The arrays of the module docstring plus ``scenes``, ``size`` and ``seed``.
@@ -141,6 +185,8 @@ def generate(
     count = DEFAULT_FRAMES[split] if frames_per_scene is None else frames_per_scene
     if count < 1 or size < 8:
         raise ValueError(f"frames_per_scene must be >= 1 and size >= 8, got {count}, {size}")
+    if not 0.0 <= near <= 1.0:
+        raise ValueError(f"near must be a fraction in [0, 1], got {near}")
     parts: list[dict[str, np.ndarray]] = []
     bar = None
     if progress:
@@ -148,7 +194,7 @@ def generate(
 
         bar = tqdm(total=len(names) * count, desc=f"frames {split}", unit="frame")
     for k, name in enumerate(names):
-        part = scene_frames(name, count, size, seed)
+        part = scene_frames(name, count, size, seed, near)
         part["scene"] = np.full(count, k, np.int16)
         parts.append(part)
         if bar is not None:
@@ -156,7 +202,9 @@ def generate(
     if bar is not None:
         bar.close()
     data: dict[str, Any] = {key: np.concatenate([p[key] for p in parts]) for key in ARRAYS}
-    data.update(scenes=np.array(names), size=np.int32(size), seed=np.int64(seed))
+    data.update(
+        scenes=np.array(names), size=np.int32(size), seed=np.int64(seed), near=np.float64(near)
+    )
     return data
 
 
@@ -205,13 +253,24 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help=f"frames per scene (default {DEFAULT_FRAMES})",
     )
+    p.add_argument(
+        "--near",
+        type=float,
+        default=0.0,
+        help="fraction of frames taken within the success distance of a target, facing it, "
+        "the category drawn uniformly (default 0: uniform poses only)",
+    )
     args = p.parse_args(argv)
     os.environ.setdefault("MUJOCO_GL", "egl")
     for split in [s.strip() for s in args.splits.split(",") if s.strip()]:
         t0 = time.perf_counter()
         try:
             data = generate(
-                split, size=args.size, frames_per_scene=args.frames_per_scene, seed=args.seed
+                split,
+                size=args.size,
+                frames_per_scene=args.frames_per_scene,
+                seed=args.seed,
+                near=args.near,
             )
         except ValueError as err:
             print(f"error: {err}", file=sys.stderr)

@@ -161,12 +161,17 @@ class Detector:
         return x
 
     @torch.inference_mode()
-    def probabilities(self, rgb: Any) -> tuple[Tensor, Tensor]:
-        """Per-pixel category probabilities [N, 23, S, S] and the appearance map at stride 2."""
-        logits, appearance, _ = self.net(self._input(rgb))
+    def _forward(self, rgb: Any) -> tuple[Tensor, Tensor, Tensor]:
+        """Probabilities [N, 23, S, S], the appearance map (stride 2) and the backbone map."""
+        logits, appearance, grid = self.net(self._input(rgb))
         s = self.config.image_size
         full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
-        return full.softmax(1), appearance
+        return full.softmax(1), appearance, grid
+
+    def probabilities(self, rgb: Any) -> tuple[Tensor, Tensor]:
+        """Per-pixel category probabilities [N, 23, S, S] and the appearance map at stride 2."""
+        probs, appearance, _ = self._forward(rgb)
+        return probs, appearance
 
     @torch.inference_mode()
     def predict(self, rgb: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -175,7 +180,14 @@ class Detector:
         The appearance vector of a category is the average of the appearance map over its
         region (the row's pixels), zero when the category has no row.
         """
-        probs, appearance = self.probabilities(rgb)
+        return self.predict_with_map(rgb)[:2]
+
+    @torch.inference_mode()
+    def predict_with_map(self, rgb: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``predict``'s rows and appearance vectors, plus the backbone's stride-16 map
+        [N, 256, S/16, S/16] (float32): the frozen global feature of an agent whose CNN is this
+        detector's backbone (``CrestConfig.backbone_weights``), from the same forward pass."""
+        probs, appearance, grid = self._forward(rgb)
         rows, regions = rows_from_probs(probs.numpy())
         n, c = rows.shape[:2]
         # Regions at the appearance map's resolution (stride 2): the mean of 2 x 2 blocks.
@@ -186,7 +198,12 @@ class Detector:
         mass = reg.sum(-1, keepdim=True)
         feats = torch.bmm(reg, app.transpose(1, 2)) / mass.clamp_min(1e-6)
         feats = feats * (mass > 0)
-        return rows, feats.numpy().astype(np.float32)
+        return rows, feats.numpy().astype(np.float32), grid.numpy().astype(np.float32)
+
+    def map_shape(self) -> tuple[int, int, int]:
+        """(C, h, w) of ``predict_with_map``'s backbone map at the detector's image size."""
+        s = self.config.image_size // 16
+        return (self.net.backbone.out_channels, s, s)
 
     def __call__(self, rgb: Any) -> np.ndarray:
         """Detection rows float32 [N, 22, 6] for uint8 images [N, H, W, 3]."""

@@ -9,10 +9,13 @@
   present: its largest instance), the predictions are the detector's rows with a
   score > 0, ranked by score. mAP is the mean over the categories with ground truth.
 - **Target recall at the success distance**: over (frame, category) pairs where the category
-  passes the 1.5 m visibility rule of DONE (SPEC section 4), the fraction with a detection
+  passes the 1.5 m visibility rule of DONE (docs/spec.md §4), the fraction with a detection
   (score >= 0.5). This is what a learned agent needs to stop in the right place.
 - **False-detection rate**: over (frame, category) pairs with not a single pixel of the
   category, the fraction with a detection.
+- **Per category** (``per_category``): AP@0.5, recall at the success distance and the
+  false-detection rate of each category; **by size** (``recall_by_size``): recall at the success
+  distance by the target's pixel count in the frame (``SIZE_BINS``, at the data's image size).
 """
 
 from __future__ import annotations
@@ -29,6 +32,10 @@ import torch
 
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import SCORE_THRESHOLD, Detector
+
+#: Upper edges (inclusive) of the target-size bins of ``recall_by_size``, in pixels of the
+#: frame; the last bin is open.
+SIZE_BINS: tuple[int, ...] = (8, 32, 128, 512)
 
 
 def predict_all(det: Detector, rgb: np.ndarray, batch: int = 256) -> np.ndarray:
@@ -139,6 +146,52 @@ def objectnav_rates(
     }
 
 
+def breakdown(
+    rows: np.ndarray, visible: np.ndarray, segmentation: np.ndarray
+) -> tuple[dict[int, dict[str, Any]], list[dict[str, Any]]]:
+    """Recall at the success distance and false detections per category, and recall by size.
+
+    Args:
+        rows: Predicted rows [N, C, 6].
+        visible: [N, C] the 1.5 m rule per category.
+        segmentation: [N, H, W] category per pixel (-1 elsewhere).
+
+    Returns:
+        {category: {recall_at_success, visible_pairs, false_detection_rate, absent_pairs}} and
+        one dict per ``SIZE_BINS`` bin: {pixels (a label such as "9-32"), recall, pairs}.
+    """
+    n, c = visible.shape
+    detected = rows[:, :, 0] >= SCORE_THRESHOLD
+    pixels = np.zeros((n, c), np.int64)
+    for i in range(n):
+        counts = np.bincount(segmentation[i].ravel().astype(np.int64) + 1, minlength=c + 1)
+        pixels[i] = counts[1:]
+    absent = pixels == 0
+    per: dict[int, dict[str, Any]] = {}
+    for k in range(c):
+        v, a = visible[:, k], absent[:, k]
+        per[k] = {
+            "recall_at_success": float(detected[v, k].mean()) if v.any() else None,
+            "visible_pairs": int(v.sum()),
+            "false_detection_rate": float(detected[a, k].mean()) if a.any() else None,
+            "absent_pairs": int(a.sum()),
+        }
+    sizes = []
+    lo = 0
+    for hi in (*SIZE_BINS, None):
+        sel = visible & (pixels >= lo) & (pixels <= (hi if hi is not None else pixels.max()))
+        label = f"{lo}-{hi}" if hi is not None else f">{lo - 1}"
+        sizes.append(
+            {
+                "pixels": label,
+                "recall": float(detected[sel].mean()) if sel.any() else None,
+                "pairs": int(sel.sum()),
+            }
+        )
+        lo = (hi or 0) + 1
+    return per, sizes
+
+
 def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
     """All numbers of the module docstring for one loaded split (``dataset.load``)."""
     from mjnav.catalog import CATEGORIES
@@ -147,6 +200,7 @@ def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
     size = int(data["size"])
     m, per = average_precision(rows, data["detections"], size)
     gt_rates = objectnav_rates(data["detections"], data["visible"], data["segmentation"])
+    per_cat, by_size = breakdown(rows, data["visible"], data["segmentation"])
     return {
         "frames": len(rows),
         "scenes": [str(s) for s in data["scenes"]],
@@ -154,11 +208,20 @@ def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
         "ap50": {CATEGORIES[c]: a for c, a in sorted(per.items())},
         **objectnav_rates(rows, data["visible"], data["segmentation"]),
         "gt_detector_recall_at_success": gt_rates["recall_at_success"],
+        "image_size": size,
+        "per_category": {
+            CATEGORIES[k]: {"ap50": per.get(k), **v} for k, v in per_cat.items() if k in per
+        },
+        "recall_by_size": by_size,
     }
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """Markdown: the headline numbers, then AP@0.5 per category."""
+    """Markdown: the headline numbers, the categories, then recall by target size."""
+
+    def num(v: float | None, digits: int = 3) -> str:
+        return "-" if v is None else f"{v:.{digits}f}"
+
     lines = [
         "| frames | mAP@0.5 | target recall at 1.5 m | false-detection rate |",
         "|---:|---:|---:|---:|",
@@ -166,10 +229,23 @@ def format_table(result: dict[str, Any]) -> str:
         f"({result['visible_pairs']} pairs) | {result['false_detection_rate']:.4f} "
         f"({result['absent_pairs']} pairs) |",
         "",
-        "| category | AP@0.5 |",
-        "|---|---:|",
+        "| category | AP@0.5 | recall at 1.5 m (pairs) | false-detection rate |",
+        "|---|---:|---:|---:|",
     ]
-    lines += [f"| {name} | {ap:.3f} |" for name, ap in result["ap50"].items()]
+    for name, row in result["per_category"].items():
+        lines.append(
+            f"| {name} | {num(row['ap50'])} | {num(row['recall_at_success'])} "
+            f"({row['visible_pairs']}) | {num(row['false_detection_rate'], 4)} |"
+        )
+    lines += [
+        "",
+        f"| target pixels (of {result['image_size']}x{result['image_size']}) | recall at 1.5 m "
+        "| pairs |",
+        "|---|---:|---:|",
+    ]
+    lines += [
+        f"| {b['pixels']} | {num(b['recall'])} | {b['pairs']} |" for b in result["recall_by_size"]
+    ]
     return "\n".join(lines)
 
 

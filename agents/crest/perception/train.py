@@ -66,13 +66,18 @@ def loss_fn(
         The loss and its parts.
     """
     full = F.interpolate(logits, size=target.shape[-2:], mode="bilinear", align_corners=False)
-    ce = F.cross_entropy(full, target, weight=weight)
+    logp = full.log_softmax(1)
+    ce = F.nll_loss(logp, target, weight=weight)
     c = full.shape[1] - 1
-    probs = full.softmax(1)[:, :c]
-    onehot = F.one_hot(target, c + 1)[..., :c].permute(0, 3, 1, 2).float()
-    inter = (probs * onehot).sum((0, 2, 3))
-    denom = probs.sum((0, 2, 3)) + onehot.sum((0, 2, 3))
-    present = onehot.sum((0, 2, 3)) > 0
+    probs = logp.exp()
+    # Soft Dice without a one-hot tensor (which costs more than the network at 96 px): the
+    # intersection of a category is its own probability summed over its target pixels.
+    flat = target.reshape(-1)
+    own = probs.gather(1, target[:, None]).reshape(-1)
+    inter = probs.new_zeros(c + 1).index_add_(0, flat, own)[:c]
+    counts = torch.bincount(flat, minlength=c + 1)[:c].to(probs.dtype)
+    denom = probs[:, :c].sum((0, 2, 3)) + counts
+    present = counts > 0
     if present.any():
         dice = 1.0 - ((2 * inter + 1.0) / (denom + 1.0))[present].mean()
     else:

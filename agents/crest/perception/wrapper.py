@@ -11,6 +11,7 @@ checkpoint records the path and the file's SHA-256, so ``mjnav eval`` and ``mjna
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 from typing import Any
 
 import gymnasium as gym
@@ -24,6 +25,9 @@ from agents.crest.repo import file_sha256, repo_path
 FEATURES_KEY = "detection_features"
 #: ``TrainConfig.perception`` for the env's ground-truth detector.
 GROUND_TRUTH = "gt"
+#: The observation key of the detector's backbone map (``LearnedDetections(backbone_map=True)``):
+#: the policy's ``RGB_FEATURES``, which a frozen global feature reads in place of ``rgb``.
+MAP_KEY = "rgb_features"
 
 
 def load_perception(spec: str, sha256: str | None = None) -> Detector | None:
@@ -67,9 +71,11 @@ def perception_of(doc: dict[str, Any]) -> Detector | None:
     return load_perception(env.get("perception", GROUND_TRUTH), env.get("perception_sha256"))
 
 
-def with_detector_space(space: spaces.Dict, detector: Detector | None) -> spaces.Dict:
+def with_detector_space(
+    space: spaces.Dict, detector: Detector | None, backbone_map: bool = False
+) -> spaces.Dict:
     """``space`` with the detector's ``detections`` and ``detection_features`` (unchanged for
-    None)."""
+    None), and its backbone map as ``rgb_features`` when ``backbone_map``."""
     if detector is None:
         return space
     if "rgb" not in space.spaces:
@@ -78,6 +84,8 @@ def with_detector_space(space: spaces.Dict, detector: Detector | None) -> spaces
     out = dict(space.spaces)
     out["detections"] = spaces.Box(0.0, 1.0, (n, 6), np.float32)
     out[FEATURES_KEY] = spaces.Box(-np.inf, np.inf, (n, detector.appearance_dim), np.float32)
+    if backbone_map:
+        out[MAP_KEY] = spaces.Box(0.0, np.inf, detector.map_shape(), np.float32)
     return spaces.Dict(out)
 
 
@@ -87,7 +95,61 @@ def apply_detector(detector: Detector, obs: dict[str, Any]) -> dict[str, Any]:
     return {**obs, "detections": rows[0], FEATURES_KEY: feats[0]}
 
 
-class LearnedDetections(gym.ObservationWrapper):
+class PoseCache:
+    """A bounded LRU of detector outputs keyed by scene and exact pose.
+
+    mjnav's scenes are static, so an observation is a pure function of the scene, the render
+    size and the pose: the detector's rows and appearance vectors for a pose seen before can be
+    reused instead of recomputed. An RL agent revisits poses all the time (every episode of a
+    scene starts near the same spots and ends near the same targets), so this amortises most of
+    the detector's cost in training. Keys are the env's ``info["scene"]`` and ``info["pose"]``
+    (bitwise-equal floats: only a pose rendered from the very same inputs hits), so a hit
+    returns exactly what the detector would; the agent still sees only what the detector made
+    of the ``rgb``.
+
+    Args:
+        max_entries: Entries kept (least recently used dropped first); about 6 KB each with
+            64-d appearance vectors, plus 37 KB with a 96 px backbone map.
+    """
+
+    def __init__(self, max_entries: int) -> None:
+        if max_entries < 1:
+            raise ValueError(f"PoseCache max_entries must be >= 1, got {max_entries}")
+        self.max_entries = max_entries
+        self._data: OrderedDict[tuple, tuple[np.ndarray, ...]] = OrderedDict()
+        self.hits = 0
+        self.misses = 0
+
+    def __len__(self) -> int:
+        return len(self._data)
+
+    def get(self, key: tuple) -> tuple[np.ndarray, ...] | None:
+        """The cached outputs of ``key``, or None (counted as a hit or a miss)."""
+        got = self._data.get(key)
+        if got is None:
+            self.misses += 1
+            return None
+        self._data.move_to_end(key)
+        self.hits += 1
+        return got
+
+    def put(self, key: tuple, value: tuple[np.ndarray, ...]) -> None:
+        """Keep ``value`` (read-only arrays) under ``key``, dropping the oldest when full."""
+        for a in value:
+            a.flags.writeable = False
+        self._data[key] = value
+        self._data.move_to_end(key)
+        while len(self._data) > self.max_entries:
+            self._data.popitem(last=False)
+
+    @property
+    def hit_rate(self) -> float:
+        """Hits over look-ups so far (0 before the first)."""
+        n = self.hits + self.misses
+        return self.hits / n if n else 0.0
+
+
+class LearnedDetections(gym.Wrapper):
     """Replace the env's ground-truth ``detections`` with a learned detector's rows and add its
     ``detection_features``.
 
@@ -97,13 +159,64 @@ class LearnedDetections(gym.ObservationWrapper):
     Args:
         env: An mjnav env (or a wrapper of one) with ``rgb`` observations.
         detector: A ``Detector`` or the path of a detector file.
+        cache: A ``PoseCache`` (may be shared by the envs of a process), or None to run the
+            detector on every frame. Cached or not, the observations are the same.
+        backbone_map: Also observe the detector's backbone map as ``rgb_features``: an agent
+            whose frozen global-feature CNN is this detector's backbone then skips its own CNN
+            pass (the trainer turns it on when that holds, ``shares_backbone_map``).
     """
 
-    def __init__(self, env: gym.Env, detector: Detector | str | os.PathLike[str]) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        detector: Detector | str | os.PathLike[str],
+        cache: PoseCache | None = None,
+        backbone_map: bool = False,
+    ) -> None:
         super().__init__(env)
         self.detector = detector if isinstance(detector, Detector) else Detector.load(detector)
-        self.observation_space = with_detector_space(env.observation_space, self.detector)
+        self.backbone_map = backbone_map
+        self.observation_space = with_detector_space(
+            env.observation_space, self.detector, backbone_map
+        )
+        self.cache = cache
 
-    def observation(self, observation: dict[str, Any]) -> dict[str, Any]:
-        """The observation with learned ``detections`` and ``detection_features``."""
-        return apply_detector(self.detector, observation)
+    def reset(self, **kwargs: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Reset the env; the first observation carries the detector's outputs."""
+        obs, info = self.env.reset(**kwargs)
+        return self.observation(obs, info), info
+
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
+        """Step the env; the observation carries the detector's outputs."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self.observation(obs, info), reward, terminated, truncated, info
+
+    def observation(
+        self, observation: dict[str, Any], info: dict[str, Any] | None = None
+    ) -> dict[str, Any]:
+        """The observation with learned ``detections`` and ``detection_features``.
+
+        Args:
+            observation: The env's observation (with ``rgb``).
+            info: The env's info; with a cache, its ``scene`` and ``pose`` key the look-up.
+        """
+        rgb = np.asarray(observation["rgb"])
+        use_cache = self.cache is not None and info is not None and "pose" in info
+        key = None
+        if use_cache and "scene" in info:
+            key = (info["scene"], rgb.shape, self.backbone_map, *(float(v) for v in info["pose"]))
+        got = self.cache.get(key) if key is not None and self.cache is not None else None
+        if got is None:
+            if self.backbone_map:
+                rows, feats, grid = self.detector.predict_with_map(rgb[None])
+                got = (rows[0], feats[0], grid[0])
+            else:
+                rows, feats = self.detector.predict(rgb[None])
+                got = (rows[0], feats[0])
+            if key is not None and self.cache is not None:
+                self.cache.put(key, got)
+        # Copies: an observation never shares memory with the cache (nor with the last one).
+        out = {**observation, "detections": got[0].copy(), FEATURES_KEY: got[1].copy()}
+        if self.backbone_map:
+            out[MAP_KEY] = got[2].copy()
+        return out

@@ -27,6 +27,38 @@ def _process_detector(path: str, sha256: str | None) -> Any:
     return load_perception(path, sha256)
 
 
+@functools.lru_cache(maxsize=2)
+def _process_cache(path: str, entries: int) -> Any:
+    """One pose cache per process and detector, shared by its envs (their scenes differ)."""
+    from agents.crest.perception.wrapper import PoseCache
+
+    return PoseCache(entries)
+
+
+def shares_backbone_map(cfg: TrainConfig, detector: Any) -> bool:
+    """Whether the env workers can hand the policy its global feature's CNN map.
+
+    True when the policy's global-feature CNN is the detector's backbone, frozen (same file,
+    ``light``, no pooling) and the detector runs at the render size: the detector's forward
+    pass in the worker then computes the very map the policy would (``RGB_FEATURES``), and the
+    trainer skips its own CNN pass on every collected frame. Training is otherwise unchanged.
+    """
+    from agents.crest.repo import repo_path
+
+    m = cfg.model
+    weights = m.get("backbone_weights")
+    return (
+        detector is not None
+        and cfg.variant != "savn"  # its CNN is not a global-feature encoder
+        and bool(m.get("freeze_backbone"))
+        and m.get("backbone") == "light"
+        and m.get("global_grid") is None
+        and weights is not None
+        and repo_path(weights).resolve() == repo_path(cfg.perception).resolve()
+        and detector.config.image_size == cfg.render_size
+    )
+
+
 def _make_env(
     scenes: Any,
     render_size: int,
@@ -37,13 +69,17 @@ def _make_env(
     index: int = 0,
     pin: int = 0,
     perception_sha256: str | None = None,
+    perception_cache: int = 0,
+    perception_map: bool = False,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
 
     With a learned detector (``perception`` a path) the env renders no ground-truth labels and
     ``LearnedDetections`` fills ``detections`` and ``detection_features`` from its ``rgb``.
     With ``pin`` (the number of envs) env ``index`` trains on ``scenes[index::pin]`` only and
-    keeps all of them compiled (``TrainConfig.pin_scenes``).
+    keeps all of them compiled (``TrainConfig.pin_scenes``). ``perception_cache`` > 0 shares a
+    ``PoseCache`` of that many entries between the process's envs; ``perception_map`` adds the
+    detector's backbone map (``shares_backbone_map``).
     """
     if pin and len(scenes) > pin:
         scenes = list(scenes)[index % pin :: pin]
@@ -73,7 +109,9 @@ def _make_env(
             import torch
 
             torch.set_num_threads(1)
-        env = LearnedDetections(env, _process_detector(perception, perception_sha256))
+        cache = _process_cache(perception, perception_cache) if perception_cache else None
+        detector = _process_detector(perception, perception_sha256)
+        env = LearnedDetections(env, detector, cache, backbone_map=perception_map)
     return env
 
 
@@ -408,6 +446,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     detector = load_perception(cfg.perception)
     # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
     path, sha = cfg.perception, None
+    share = shares_backbone_map(cfg, detector)
     if detector is not None:
         path = str(repo_path(cfg.perception).resolve())
         sha = file_sha256(path)
@@ -420,8 +459,10 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         perception=path,
         pin=cfg.num_envs if cfg.pin_scenes else 0,
         perception_sha256=sha,
+        perception_cache=cfg.perception_cache,
+        perception_map=share,
     )
-    space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector)
+    space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
         fn,

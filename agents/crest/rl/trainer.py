@@ -24,7 +24,6 @@ import torch
 from torch import Tensor
 
 from agents.crest.agent import CrestAgent
-from agents.crest.evaluate import episode_list
 from agents.crest.model.factory import config_dict, make_policy
 from agents.crest.model.policy import pathway_stats
 from agents.crest.model.recurrent import RecurrentState
@@ -37,6 +36,7 @@ from agents.crest.rl.ppo import PPOSettings, RolloutStorage, update
 from agents.crest.rl.presets import TrainConfig
 from mjnav.catalog import CATEGORIES, resolve_scenes
 from mjnav.episodes import run_episodes
+from mjnav.episodes.scoring import episode_list
 from mjnav.metrics import summarize
 
 

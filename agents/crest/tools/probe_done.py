@@ -32,13 +32,13 @@ import torch.nn.functional as F
 from gymnasium import spaces
 
 from agents.crest.agent import CrestAgent, load_agent
-from agents.crest.evaluate import episode_list
 from agents.crest.model.factory import make_policy
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.envs import OBSERVATIONS, make_eval_env
 from agents.crest.rl.presets import QUICK, parse_model_overrides
 from mjnav import Action
 from mjnav.episodes import run_episode
+from mjnav.episodes.scoring import episode_list
 from mjnav.observations import observation_space
 
 

@@ -1,0 +1,240 @@
+"""Score any agent on a fixed episode list: the paper's Table 1 row, overall and per scene kind.
+
+    import mjnav
+    row = mjnav.evaluate_agent(MyAgent, split="val", episodes=40, render_size=64)
+    print(mjnav.episodes.format_result(row))
+
+Episode lists: ``val`` and ``test`` are mjnav's shipped lists (``mjnav.episodes.load``, 250 per
+scene kind); ``train`` is a fixed, seeded sample from given training scenes (250 per kind spread
+over those scenes, the rule of ``mjnav.episodes.generate``). ``episodes=N`` takes the first N of a
+list *spread across kinds*: the kinds' sub-lists (in list order) are interleaved round-robin, so
+N = 40 gives 10 per kind. Every episode runs at the env's own step limits unless ``max_steps``
+says otherwise (docs/spec.md §6).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from mjnav.catalog import parse_name, resolve_scenes
+from mjnav.episodes.lists import generate, load
+from mjnav.episodes.runner import run_episodes, spread
+from mjnav.fileio import atomic_write
+
+#: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
+TRAIN_SAMPLE_SEED = 7
+
+
+def episode_list(
+    split: str, n: int | None = None, *, train_scenes: Sequence[str] | str | None = None
+) -> list[Any]:
+    """The fixed episodes of ``split`` (first ``n`` spread across kinds).
+
+    Raises:
+        ValueError: unknown split, or ``train`` without ``train_scenes``.
+    """
+    if split == "train":
+        if not train_scenes:
+            raise ValueError(
+                "split 'train' needs the training scenes (from the checkpoint or --scenes)"
+            )
+        names = resolve_scenes(
+            list(train_scenes) if not isinstance(train_scenes, str) else train_scenes
+        )
+        kinds = {parse_name(s)[0] for s in names}
+        per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
+        sample = generate(
+            "train", per_kind=min(per_kind, 250), seed=TRAIN_SAMPLE_SEED, scenes=names
+        )
+        return spread(sample, n)
+    if split not in ("val", "test"):
+        raise ValueError(f"unknown split {split!r}; valid: train, val, test")
+    try:
+        eps = load(split)
+    except FileNotFoundError:
+        per_kind = 250 if n is None else math.ceil(n / 4)
+        print(
+            f"warning: no shipped {split} episode list; generating {per_kind} per kind",
+            file=sys.stderr,
+        )
+        eps = generate(split, per_kind=per_kind)
+    return spread(eps, n)
+
+
+def make_scoring_env(
+    observations: Sequence[str], render_size: int, max_steps: int | None, scenes: Any = "all"
+) -> gym.Env:
+    """An env for replaying fixed episodes (their optimal lengths come from the list)."""
+    from mjnav import ENV_ID  # registers the env
+
+    return gym.make(
+        ENV_ID,
+        scenes=scenes,
+        observations=tuple(observations),
+        render_size=render_size,
+        max_episode_steps=max_steps,
+        compute_optimal_length=False,
+        disable_env_checker=True,
+    )
+
+
+def score(
+    env: gym.Env,
+    agent: Any,
+    episodes: Sequence[Any],
+    *,
+    name: str,
+    split: str,
+    max_steps: int | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """Run ``agent`` over ``episodes`` in ``env``: the summary with its records.
+
+    Returns:
+        ``mjnav.metrics.summarize_by_kind`` of the records, plus ``split``, ``name``,
+        ``max_steps`` and ``records``.
+    """
+    from mjnav.metrics import summarize_by_kind
+
+    bar = ProgressBar(len(episodes), f"eval {split}") if progress_bar else None
+    try:
+        records = run_episodes(env, agent, episodes, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    return {
+        **summarize_by_kind(records),
+        "split": split,
+        "name": name,
+        "max_steps": max_steps,
+        "records": records,
+    }
+
+
+def evaluate_agent(
+    agent: Any,
+    *,
+    split: str = "val",
+    episodes: int | None = None,
+    scenes: Sequence[str] | str | None = None,
+    observations: Sequence[str] = ("rgb", "target"),
+    render_size: int = 224,
+    max_steps: int | None = None,
+    name: str | None = None,
+    seed: int = 0,
+    agent_kwargs: dict[str, Any] | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """Score any agent on a fixed episode list, with the env's limits: the Table 1 row.
+
+    Args:
+        agent: An object with ``act(obs, info)`` (and optionally ``reset()``), a callable
+            ``factory(env, **agent_kwargs)`` that returns one, or an agent spec string
+            (``random``, ``oracle``, ``checkpoint:PATH``, ``PKG.MODULE:NAME``:
+            ``mjnav.episodes.registry``).
+        split: ``train``, ``val`` or ``test``.
+        episodes: First N episodes of the list, spread across kinds (None: all 1000).
+        scenes: Training scenes for ``split="train"``.
+        observations: The env's observation keys (what the agent reads).
+        render_size: Image side in pixels.
+        max_steps: Step limit per episode (None: the env's own, 100 / 200 in living rooms).
+        name: Row name (default: the spec, or the agent's class name).
+        seed: Seed of the random agent.
+        agent_kwargs: Keyword arguments for a factory or a ``PKG.MODULE:NAME`` spec.
+        progress_bar: A tqdm bar on stderr.
+
+    Returns:
+        SR, SPL, the L>=5 SR and SPL, DTS and N overall, ``per_kind`` (the same per scene
+        kind), ``split``, ``name``, ``max_steps`` and one record per episode.
+
+    Raises:
+        ValueError: a bad split, scenes or agent.
+    """
+    from mjnav.episodes.registry import make_agent
+
+    eps = episode_list(split, episodes, train_scenes=scenes)
+    env = make_scoring_env(observations, render_size, max_steps)
+    try:
+        if isinstance(agent, str):
+            actor = make_agent(agent, env, seed=seed, kwargs=agent_kwargs)
+            name = name or agent
+        elif callable(getattr(agent, "act", None)):
+            if agent_kwargs:
+                raise ValueError("agent_kwargs is for a factory or a spec, not an agent object")
+            actor = agent
+        elif callable(agent):
+            actor = agent(env, **(agent_kwargs or {}))
+            if not callable(getattr(actor, "act", None)):
+                raise ValueError(f"the agent factory returned a {type(actor).__name__} without act")
+        else:
+            raise ValueError(
+                "agent must have act(obs, info), be a factory or a spec, got "
+                f"{type(agent).__name__}"
+            )
+        name = name or getattr(agent, "__name__", None) or type(actor).__name__
+        return score(
+            env, actor, eps, name=name, split=split, max_steps=max_steps, progress_bar=progress_bar
+        )
+    finally:
+        env.close()
+
+
+class ProgressBar:
+    """tqdm over episodes with the running success count (a no-op without tqdm)."""
+
+    def __init__(self, total: int, desc: str):
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            self._bar = None
+        else:
+            self._bar = tqdm(total=total, unit="ep", desc=desc, file=sys.stderr)
+        self._successes = 0
+
+    def __call__(self, record: dict[str, Any]) -> None:
+        self._successes += bool(record["success"])
+        if self._bar is not None:
+            self._bar.update(1)
+            self._bar.set_postfix(success=f"{self._successes}/{self._bar.n}", refresh=False)
+
+    def close(self) -> None:
+        if self._bar is not None:
+            self._bar.close()
+
+
+def format_result(result: dict[str, Any]) -> str:
+    """The result as the paper's Table 1 layout, overall and per scene kind."""
+    from mjnav.metrics import format_table
+
+    rows = {result["name"]: result}
+    rows.update({f"  {k}": v for k, v in result["per_kind"].items()})
+    return format_table(rows, title=f"split {result['split']}, {len(result['records'])} episodes")
+
+
+def write_json(result: dict[str, Any], path: str | Path, *, compact: bool = False) -> None:
+    """Write ``result`` atomically as strict JSON (NaN, e.g. an empty L>=5 SPL, as null).
+
+    ``compact`` writes one line without spaces (a 1000-episode result: 186 kB instead of 232 kB):
+    the form in which the rows under docs/results/ are committed, so that they diff as one line.
+    """
+    layout: dict[str, Any] = {"separators": (",", ":")} if compact else {"indent": 1}
+    with atomic_write(path) as f:
+        f.write(json.dumps(finite(result), default=str, **layout) + "\n")
+
+
+def finite(v: Any) -> Any:
+    """NaN (e.g. SPL of an empty L>=5 subset) as None: strict JSON has no NaN."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    if isinstance(v, dict):
+        return {k: finite(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [finite(x) for x in v]
+    return v

@@ -1,0 +1,130 @@
+"""``mjnav eval`` and ``mjnav.evaluate_agent`` for any agent: a user's ``PKG.MODULE:NAME`` callable,
+the reference agents without torch, and clear refusals of what does not fit."""
+
+from __future__ import annotations
+
+import json
+import sys
+import textwrap
+
+import pytest
+
+import mjnav
+from mjnav.cli import main
+from mjnav.episodes.registry import make_agent, parse_agent_kwargs
+
+USER_AGENTS = '''
+import mjnav
+
+
+class Forward:
+    """Walks ahead; calls DONE after `patience` steps."""
+
+    def __init__(self, env, patience=3):
+        self.patience, self.t, self.resets = patience, 0, 0
+
+    def reset(self):
+        self.t, self.resets = 0, self.resets + 1
+
+    def act(self, obs, info):
+        assert set(obs) == {"rgb", "target"} and obs["rgb"].shape == (32, 32, 3)
+        self.t += 1
+        return mjnav.Action.DONE if self.t > self.patience else mjnav.Action.MOVE_AHEAD
+
+
+def make(env, patience=3):
+    return Forward(env, patience)
+
+
+def no_act(env):
+    return object()
+
+
+NOT_CALLABLE = 3
+'''
+
+#: A short list at a small render size: 4 episodes (one per kind), at most 5 steps each.
+SHORT = ["--episodes", "4", "--size", "32", "--max-steps", "5", "--quiet"]
+
+
+@pytest.fixture()
+def user_module(tmp_path, monkeypatch):
+    (tmp_path / "my_mjnav_agents.py").write_text(textwrap.dedent(USER_AGENTS))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield "my_mjnav_agents"
+    sys.modules.pop("my_mjnav_agents", None)
+
+
+def test_eval_scores_a_users_agent_by_entry_point(user_module, tmp_path, capsys):
+    out = tmp_path / "row.json"
+    argv = ["eval", "--agent", f"{user_module}:make", "--agent-kwargs", "patience=1", *SHORT]
+    assert main([*argv, "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "Success" in printed and f"{user_module}:make" in printed
+    doc = json.loads(out.read_text())
+    assert doc["episodes"] == 4 and doc["agent"] == f"{user_module}:make"
+    # patience=1: one move, then DONE on the second action (unless the move ended it first).
+    assert all(r["episode_length"] <= 2 for r in doc["records"])
+    assert {r["scene"].rsplit("_", 1)[0] for r in doc["records"]} == set(mjnav.KINDS)
+
+
+def test_evaluate_agent_takes_an_object_a_factory_or_a_spec(user_module):
+    import importlib
+
+    mod = importlib.import_module(user_module)
+    kw = {"split": "val", "episodes": 4, "render_size": 32, "max_steps": 5}
+    by_spec = mjnav.evaluate_agent(f"{user_module}:make", **kw)
+    by_factory = mjnav.evaluate_agent(mod.make, **kw)
+    agent = mod.Forward(None)
+    by_object = mjnav.evaluate_agent(agent, **kw)
+    assert agent.resets == 4  # reset() before every episode
+    rows = [by_spec, by_factory, by_object]
+    assert {r["name"] for r in rows} == {f"{user_module}:make", "make", "Forward"}
+    lengths = [[e["episode_length"] for e in r["records"]] for r in rows]
+    assert lengths[0] == lengths[1] == lengths[2]
+    for key in ("success", "spl", "success_l5", "spl_l5", "dts", "episodes", "per_kind"):
+        assert key in by_spec
+
+
+@pytest.mark.parametrize(
+    ("spec", "kwargs", "message"),
+    [
+        ("no_such_module_xyz:make", [], "cannot import module 'no_such_module_xyz'"),
+        ("{m}:missing", [], "has no attribute 'missing'"),
+        ("{m}:NOT_CALLABLE", [], "not a callable"),
+        ("{m}:no_act", [], "without act(obs, info)"),
+        ("{m}:make", ["speed=2"], "callable as NAME(env, **kwargs)"),
+        ("random", ["patience=2"], "--agent-kwargs is for PKG.MODULE:NAME agents"),
+        ("sideways", [], "unknown agent 'sideways'"),
+    ],
+)
+def test_eval_refuses_what_does_not_fit_clearly(user_module, capsys, spec, kwargs, message):
+    spec = spec.format(m=user_module)
+    argv = ["eval", "--agent", spec, *(["--agent-kwargs", *kwargs] if kwargs else []), *SHORT]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err, err
+
+
+def test_agent_kwargs_parse_literals_and_refuse_bad_keys():
+    got = parse_agent_kwargs(["a=1", "b=0.5", "c=[1, 2]", "d=text", "e=True"])
+    assert got == {"a": 1, "b": 0.5, "c": [1, 2], "d": "text", "e": True}
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_agent_kwargs(["no_equals"])
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        parse_agent_kwargs(["1x=3"])
+
+
+def test_reference_agents_score_without_torch(monkeypatch, capsys, tmp_path):
+    monkeypatch.setitem(sys.modules, "torch", None)  # an env-only install: no torch at all
+    assert main(["eval", "--agent", "random", *SHORT]) == 0
+    assert "random" in capsys.readouterr().out
+    fake = tmp_path / "crest.pt"
+    fake.write_bytes(b"not a checkpoint")
+    assert main(["eval", "--checkpoint", str(fake), *SHORT]) == 2
+    assert "pip install 'mjnav[agent]'" in capsys.readouterr().err
+
+
+def test_make_agent_needs_an_existing_checkpoint():
+    with pytest.raises(ValueError, match="checkpoint file not found"):
+        make_agent("checkpoint:/no/such/file.pt", None)
