@@ -29,16 +29,16 @@ import mjnav
 #: Where ``main`` writes the model and ``load`` reads it by default.
 DEFAULT_PATH = Path(__file__).resolve().parents[1] / "models" / "sb3" / "ppo_mjnav.zip"
 #: The rooms it trains in (the smallest training room of each kind but the living rooms).
-SCENES = "bathroom_07,bathroom_13,bedroom_20,kitchen_01"
+SCENES = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01")
 #: Image side it trains and acts at.
 SIZE = 64
 
 
-def make_env(scenes: str = SCENES, size: int = SIZE, max_steps: int = 50) -> gym.Env:
+def make_env(scenes: tuple[str, ...] = SCENES, size: int = SIZE, max_steps: int = 50) -> gym.Env:
     """The training env: ``rgb`` and ``target`` only (what a camera and an instruction give)."""
     return gym.make(
         mjnav.ENV_ID,
-        scenes=scenes,
+        scenes=list(scenes),
         observations=("rgb", "target"),
         render_size=size,
         max_episode_steps=max_steps,
@@ -51,13 +51,16 @@ class SB3Agent:
 
     def __init__(self, model: Any, deterministic: bool = True) -> None:
         self.model, self.deterministic = model, deterministic
+        self.keys = tuple(model.observation_space.spaces)
 
     def reset(self) -> None:
         """PPO's MLP/CNN policy is stateless: nothing to forget between episodes."""
 
     def act(self, obs: dict[str, Any], info: dict[str, Any] | None = None) -> int:
         """The model's action for one observation."""
-        action, _ = self.model.predict(obs, deterministic=self.deterministic)
+        # Only the keys it was trained on: a recording env also renders depth, segmentation...
+        mine = {k: obs[k] for k in self.keys}
+        action, _ = self.model.predict(mine, deterministic=self.deterministic)
         return int(np.asarray(action).reshape(-1)[0])
 
 
@@ -75,15 +78,17 @@ def load(env: gym.Env, path: str | Path = DEFAULT_PATH, deterministic: bool = Tr
     model = PPO.load(path, device="cpu")
     want = model.observation_space
     got = env.observation_space
-    if not isinstance(got, gym.spaces.Dict) or set(got.spaces) != set(want.spaces):
+    if not isinstance(got, gym.spaces.Dict) or not set(want.spaces) <= set(got.spaces):
         raise ValueError(
             f"{path.name} reads observations {sorted(want.spaces)}; the env gives "
             f"{sorted(getattr(got, 'spaces', {}))} (use --observations rgb,target)"
         )
-    if got["rgb"].shape != want["rgb"].shape:
+    # SB3 stores images channel-first (it transposes the env's (H, W, 3) itself).
+    side = want["rgb"].shape[1] if want["rgb"].shape[0] == 3 else want["rgb"].shape[0]
+    if got["rgb"].shape != (side, side, 3):
         raise ValueError(
-            f"{path.name} was trained on {want['rgb'].shape} images; the env renders "
-            f"{got['rgb'].shape} (use --size {want['rgb'].shape[0]})"
+            f"{path.name} was trained on {side}x{side} images; the env renders "
+            f"{got['rgb'].shape[0]}x{got['rgb'].shape[1]} (use --size {side})"
         )
     return SB3Agent(model, deterministic)
 
