@@ -12,8 +12,8 @@ import pytest
 
 pytest.importorskip("stable_baselines3", reason="needs the sb3 extra")
 
-import mjnav  # noqa: E402
-from mjnav.cli import main  # noqa: E402
+import mjnav
+from mjnav.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 SHIPPED = ROOT / "models" / "sb3" / "ppo_mjnav.zip"
