@@ -299,6 +299,10 @@ def test_a_run_from_pixels_never_asks_the_env_for_ground_truth(tmp_path, monkeyp
     assert asked == {"rgb", "target"}
 
 
+def got_bytes(obs: dict) -> int:
+    return obs["detections"].nbytes + obs["detection_features"].nbytes
+
+
 def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     """With a ``PoseCache`` the observations are bit-identical to the detector's on every
     frame; a pose seen again is a hit and skips the network."""
@@ -316,7 +320,7 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     make = lambda: gym.make(  # noqa: E731
         mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
     )
-    cache = PoseCache(1000)
+    cache = PoseCache(2**20)
     plain, cached = LearnedDetections(make(), _detector()), LearnedDetections(make(), det, cache)
     try:
         # Left, right, left, right, then a full turn twice: poses seen again and again.
@@ -334,8 +338,13 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     finally:
         plain.close()
         cached.close()
-    with pytest.raises(ValueError, match="max_entries"):
+    with pytest.raises(ValueError, match="max_bytes"):
         PoseCache(0)
+    small = PoseCache(3 * got_bytes(b))  # room for three poses: the oldest goes first
+    for i in range(5):
+        small.put((i,), (b["detections"].copy(), b["detection_features"].copy()))
+    assert len(small) == 3 and small.get((0,)) is None and small.get((4,)) is not None
+    assert small.nbytes <= small.max_bytes
 
 
 def test_near_target_frames_are_deterministic_and_see_more_targets():

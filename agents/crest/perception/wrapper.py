@@ -108,14 +108,15 @@ class PoseCache:
     of the ``rgb``.
 
     Args:
-        max_entries: Entries kept (least recently used dropped first); about 6 KB each with
-            64-d appearance vectors, plus 37 KB with a 96 px backbone map.
+        max_bytes: Memory the cached arrays may take (least recently used dropped first): an
+            entry is about 6 KB with 64-d appearance vectors, 43 KB with a 96 px backbone map.
     """
 
-    def __init__(self, max_entries: int) -> None:
-        if max_entries < 1:
-            raise ValueError(f"PoseCache max_entries must be >= 1, got {max_entries}")
-        self.max_entries = max_entries
+    def __init__(self, max_bytes: int) -> None:
+        if max_bytes < 1:
+            raise ValueError(f"PoseCache max_bytes must be >= 1, got {max_bytes}")
+        self.max_bytes = max_bytes
+        self.nbytes = 0
         self._data: OrderedDict[tuple, tuple[np.ndarray, ...]] = OrderedDict()
         self.hits = 0
         self.misses = 0
@@ -137,10 +138,14 @@ class PoseCache:
         """Keep ``value`` (read-only arrays) under ``key``, dropping the oldest when full."""
         for a in value:
             a.flags.writeable = False
+        old = self._data.pop(key, None)
+        if old is not None:
+            self.nbytes -= sum(a.nbytes for a in old)
         self._data[key] = value
-        self._data.move_to_end(key)
-        while len(self._data) > self.max_entries:
-            self._data.popitem(last=False)
+        self.nbytes += sum(a.nbytes for a in value)
+        while self.nbytes > self.max_bytes and len(self._data) > 1:
+            _, dropped = self._data.popitem(last=False)
+            self.nbytes -= sum(a.nbytes for a in dropped)
 
     @property
     def hit_rate(self) -> float:

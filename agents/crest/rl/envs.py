@@ -28,11 +28,11 @@ def _process_detector(path: str, sha256: str | None) -> Any:
 
 
 @functools.lru_cache(maxsize=2)
-def _process_cache(path: str, entries: int) -> Any:
+def _process_cache(path: str, megabytes: int) -> Any:
     """One pose cache per process and detector, shared by its envs (their scenes differ)."""
     from agents.crest.perception.wrapper import PoseCache
 
-    return PoseCache(entries)
+    return PoseCache(megabytes * 2**20)
 
 
 def shares_backbone_map(cfg: TrainConfig, detector: Any) -> bool:
@@ -69,7 +69,7 @@ def _make_env(
     index: int = 0,
     pin: int = 0,
     perception_sha256: str | None = None,
-    perception_cache: int = 0,
+    perception_cache_mb: int = 0,
     perception_map: bool = False,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
@@ -77,8 +77,8 @@ def _make_env(
     With a learned detector (``perception`` a path) the env renders no ground-truth labels and
     ``LearnedDetections`` fills ``detections`` and ``detection_features`` from its ``rgb``.
     With ``pin`` (the number of envs) env ``index`` trains on ``scenes[index::pin]`` only and
-    keeps all of them compiled (``TrainConfig.pin_scenes``). ``perception_cache`` > 0 shares a
-    ``PoseCache`` of that many entries between the process's envs; ``perception_map`` adds the
+    keeps all of them compiled (``TrainConfig.pin_scenes``). ``perception_cache_mb`` > 0 shares
+    a ``PoseCache`` of that many MB between the process's envs; ``perception_map`` adds the
     detector's backbone map (``shares_backbone_map``).
     """
     if pin and len(scenes) > pin:
@@ -109,7 +109,7 @@ def _make_env(
             import torch
 
             torch.set_num_threads(1)
-        cache = _process_cache(perception, perception_cache) if perception_cache else None
+        cache = _process_cache(perception, perception_cache_mb) if perception_cache_mb else None
         detector = _process_detector(perception, perception_sha256)
         env = LearnedDetections(env, detector, cache, backbone_map=perception_map)
     return env
@@ -165,6 +165,15 @@ class EnvGroup:
         for env in self.envs:
             env.close()
 
+    def cache_stats(self) -> dict[str, float]:
+        """Hits, misses and MB of the pose caches of these envs' detectors (each counted once)."""
+        caches = {id(c): c for e in self.envs if (c := getattr(e, "cache", None)) is not None}
+        return {
+            "hits": float(sum(c.hits for c in caches.values())),
+            "misses": float(sum(c.misses for c in caches.values())),
+            "mb": sum(c.nbytes for c in caches.values()) / 2**20,
+        }
+
 
 def _worker(
     conn: Any,
@@ -189,6 +198,8 @@ def _worker(
             elif cmd == "reset":
                 group.reset(arg)
                 conn.send(("ok", None))
+            elif cmd == "stats":
+                conn.send(("ok", group.cache_stats()))
             elif cmd == "close":
                 break
     except (KeyboardInterrupt, EOFError, BrokenPipeError):
@@ -405,6 +416,20 @@ class WorkerVecEnv:
                 restarted[sl.start : sl.stop] = True
         return self.obs, reward, term, trunc, {"success": success, "restarted": restarted}
 
+    def perception_cache_stats(self) -> dict[str, float]:
+        """The workers' pose caches summed: ``hits``, ``misses``, ``hit_rate`` and ``mb``."""
+        if self._group is not None:
+            parts = [self._group.cache_stats()]
+        else:
+            for w in self.workers:
+                w["conn"].send(("stats", None))
+            replies, _ = self._gather(list(range(len(self.workers))), restart=False)
+            parts = list(replies.values())
+        total = {k: sum(p[k] for p in parts) for k in ("hits", "misses", "mb")}
+        looks = total["hits"] + total["misses"]
+        total["hit_rate"] = total["hits"] / looks if looks else 0.0
+        return total
+
     def close(self) -> None:
         if self._group is not None:
             self._group.close()
@@ -459,7 +484,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         perception=path,
         pin=cfg.num_envs if cfg.pin_scenes else 0,
         perception_sha256=sha,
-        perception_cache=cfg.perception_cache,
+        perception_cache_mb=cfg.perception_cache_mb,
         perception_map=share,
     )
     space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)

@@ -71,11 +71,11 @@ class TrainConfig:
         "detections the agent reads: gt (the env's ground-truth detector) or the path of a "
         "learned detector file (agents.crest.perception), which also adds detection_features",
     )
-    perception_cache: int = _f(
-        200_000,
-        "with a learned detector: poses whose detector outputs each env process keeps "
-        "(agents.crest.perception.wrapper.PoseCache, ~6 KB each; the observations are the same "
-        "with or without it); 0 runs the detector on every frame",
+    perception_cache_mb: int = _f(
+        2048,
+        "with a learned detector: MB of detector outputs by pose that each env process keeps "
+        "(agents.crest.perception.wrapper.PoseCache; the observations are the same with or "
+        "without it); 0 runs the detector on every frame",
     )
     max_episode_steps: int | None = _f(
         None, "step limit per episode (None: 100, 200 in living rooms)"
@@ -167,7 +167,7 @@ class TrainConfig:
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"{name} must be a positive int, got {v!r}")
         for name in (
-            "perception_cache",
+            "perception_cache_mb",
             "checkpoint_every",
             "snapshot_every",
             "eval_every",

@@ -210,6 +210,7 @@ class Trainer:
             lambda: deque(maxlen=VAL_TARGET_WINDOW)
         )
         self._warned_lost: set[tuple[str, str]] = set()
+        self._cache_at_end: dict[str, float] = {}
         self.notes: list[str] = []
         self._eval_env = None
         self._val_episodes = None
@@ -523,6 +524,7 @@ class Trainer:
                         row.update(self._validate_and_keep_best(elapsed))
                         row.update(self._pathway_health())
                         row.update(self._target_health(row["val_success"]))
+                        row.update(self._cache_health())
                     c1 = clock()
                     if self.profile:
                         row.update({f"prof_{k}_s": round(v, 4) for k, v in tm.items()})
@@ -589,6 +591,11 @@ class Trainer:
                 )
         finally:
             signal.signal(signal.SIGTERM, old_term)
+            if self.profile:  # the workers' caches, while they are still there
+                try:
+                    self._cache_at_end = self._cache_health()
+                except Exception as err:  # a dead worker: the profile goes without it
+                    print(f"warning: perception cache stats failed: {err}", file=sys.stderr)
             closers = [self.envs.close, self.d.close]
             closers += [bar.close] if bar is not None else []
             closers += [logs.close] if logs is not None else []
@@ -636,6 +643,7 @@ class Trainer:
             "env_workers": self.num_workers,
             "torch_threads": torch.get_num_threads(),
             "prev_action_input": self.policy.config.prev_action_input,
+            **self._cache_at_end,
         }
         (self.out / "profile.json").write_text(json.dumps(prof, indent=2) + "\n")
         lines = [f"profile ({steps} steps, {wall:.1f} s): {prof['train_sps']:.0f} steps/s"]
@@ -643,8 +651,21 @@ class Trainer:
             lines[0] += f", env alone {env_sps:.0f} steps/s (x{prof['train_over_env']:.2f})"
         for k, v in prof["seconds"].items():
             lines.append(f"  {k:<18}{v:>9.2f} s {1e3 * v / local:>8.3f} ms/sample")
+        if "perception_cache_hit_rate" in prof:
+            lines.append(
+                f"  perception cache: hit rate {prof['perception_cache_hit_rate']:.3f}, "
+                f"{prof['perception_cache_mb']:.0f} MB"
+            )
         print("\n".join(lines), file=sys.stderr)
         return prof
+
+    def _cache_health(self) -> dict[str, float]:
+        """The env workers' pose caches (learned perception): hit rate over the run and MB held
+        (``metrics.jsonl`` and ``train.rrd`` at each val eval)."""
+        if self.detector is None or not self.cfg.perception_cache_mb:
+            return {}
+        st = self.envs.perception_cache_stats()
+        return {"perception_cache_hit_rate": st["hit_rate"], "perception_cache_mb": st["mb"]}
 
     def _pathway_health(self) -> dict[str, float]:
         """``live_units`` and ``token_spread`` of the visual pathway on the last rollout's
