@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 
 ARCHITECTURES: tuple[str, ...] = ("crest", "vtnet", "savn")
-BACKBONES: tuple[str, ...] = ("resnet18", "light")
+BACKBONES: tuple[str, ...] = ("resnet18", "light", "efficientnet_lite0")
 CNN_NORMS: tuple[str, ...] = ("group", "batch")
 CONNECTION_NAMES: tuple[str, ...] = ("C1", "C2", "C3")
 DECODER_QUERIES: tuple[str, ...] = ("tgt", "pos")
@@ -42,8 +42,9 @@ class CrestConfig:
     or ``savn`` (CNN + target embedding + LSTM)."""
 
     backbone: str = "resnet18"
-    """Global-feature CNN: ``resnet18`` (512 x 7 x 7 at 224, VTNet) or ``light`` (4 strided convs,
-    stride 16, 256 channels; for CPU presets)."""
+    """Global-feature CNN: ``resnet18`` (512 x 7 x 7 at 224, VTNet), ``light`` (4 strided convs,
+    stride 16, 256 channels; for CPU presets) or ``efficientnet_lite0`` (ImageNet-pretrained,
+    shipped in its wheel, stride 16, 112 channels: the paper's pretrained global feature)."""
 
     cnn_norm: str = "group"
     """Normalisation in the CNN: ``group`` (GroupNorm, batch-size independent, the default for RL
