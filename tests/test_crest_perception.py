@@ -412,3 +412,27 @@ def test_workers_hand_the_policy_the_detectors_backbone_map(tmp_path):
     argv += [str(det_path), "--model", f"backbone_weights={det_path}"]
     assert train.main(argv) == 0
     assert ckpt.load(out / "last.pt")["step"] == 32
+
+
+def test_the_fast_post_processing_matches_the_softmax_everywhere_path(frames):
+    """``predict`` computes the softmax only on detected regions; its rows and appearance
+    vectors equal those of the full softmax (``rows_from_probs``) up to float rounding."""
+    import torch.nn.functional as F
+
+    det = _detector()
+    rgb = frames["rgb"]
+    with torch.inference_mode():
+        probs, appearance = det.probabilities(rgb)
+    rows0, regions = rows_from_probs(probs.numpy())
+    n, c = rows0.shape[:2]
+    reg = torch.from_numpy(regions).float()
+    h, w = appearance.shape[-2:]
+    reg = F.adaptive_avg_pool2d(reg.view(n * c, 1, *reg.shape[-2:]), (h, w)).view(n, c, -1)
+    mass = reg.sum(-1, keepdim=True)
+    feats0 = torch.bmm(reg, appearance.flatten(2).transpose(1, 2)) / mass.clamp_min(1e-6)
+    feats0 = (feats0 * (mass > 0)).numpy()
+    rows1, feats1 = det.predict(rgb)
+    assert (rows0[..., 0] > 0).sum() > 0  # a random detector reports plenty
+    np.testing.assert_array_equal(rows1[..., 1:], rows0[..., 1:])
+    np.testing.assert_allclose(rows1[..., 0], rows0[..., 0], atol=1e-6)
+    np.testing.assert_allclose(feats1, feats0, atol=1e-5)

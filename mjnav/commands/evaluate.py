@@ -95,6 +95,10 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
 def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
     from mjnav.episodes.scoring import evaluate_agent
 
+    kwargs = parse_agent_kwargs(args.agent_kwargs)
+    user = is_entry_point(agent)
+    if kwargs and not user:
+        raise ValueError(f"--agent-kwargs is for PKG.MODULE:NAME agents, not {agent!r}")
     if agent == "checkpoint" or agent.startswith("checkpoint:"):
         path = args.checkpoint if agent == "checkpoint" else agent.split(":", 1)[1]
         try:
@@ -121,8 +125,6 @@ def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
         )
     if args.sample:
         raise ValueError("--sample is for a checkpoint")
-    kwargs = parse_agent_kwargs(args.agent_kwargs)
-    user = is_entry_point(agent)
     observations = (
         tuple(k.strip() for k in args.observations.split(",") if k.strip())
         if user

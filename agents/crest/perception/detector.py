@@ -82,6 +82,50 @@ def rows_from_probs(probs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows, regions
 
 
+def rows_from_logits(logits: Tensor) -> tuple[np.ndarray, list[dict[int, np.ndarray]]]:
+    """``rows_from_probs`` from full-resolution logits, computing the softmax only where needed.
+
+    The labels are the logits' argmax (the softmax's, since it is monotonic), and a row's score
+    is the softmax of its region's pixels only: at 96 px this skips the exponentials of the ~98 %
+    of pixels that are background, the largest part of the post-processing. Values agree with
+    ``rows_from_probs(softmax(logits))`` up to float rounding (tested).
+
+    Args:
+        logits: float [N, C + 1, H, W] (background last).
+
+    Returns:
+        rows float32 [N, C, 6], and per frame {category: its region as a bool [H, W] mask}.
+    """
+    n, c1, h, w = logits.shape
+    c = c1 - 1
+    label_t = logits.argmax(1)
+    label = label_t.numpy()
+    rows = np.zeros((n, c, 6), np.float32)
+    regions: list[dict[int, np.ndarray]] = []
+    for i in range(n):
+        found: dict[int, np.ndarray] = {}
+        fg = label[i] != c
+        if fg.any():
+            for cat in np.unique(label[i][fg]):
+                comps, k = ndimage.label(label[i] == cat, structure=_EIGHT)
+                counts = np.bincount(comps.ravel(), minlength=k + 1)[1:]
+                region = comps == int(np.argmax(counts)) + 1  # the largest (first on ties)
+                ys, xs = np.nonzero(region)
+                pix = logits[i][:, torch.from_numpy(ys), torch.from_numpy(xs)]  # [C + 1, P]
+                score = pix.softmax(0)[int(cat)].mean()
+                rows[i, cat] = (
+                    float(score),
+                    xs.min() / w,
+                    ys.min() / h,
+                    (xs.max() + 1) / w,
+                    (ys.max() + 1) / h,
+                    len(ys) / (h * w),
+                )
+                found[int(cat)] = region
+        regions.append(found)
+    return rows, regions
+
+
 class Detector:
     """A trained ``DetectorNet`` with its pre- and post-processing (CPU inference)."""
 
@@ -187,18 +231,22 @@ class Detector:
         """``predict``'s rows and appearance vectors, plus the backbone's stride-16 map
         [N, 256, S/16, S/16] (float32): the frozen global feature of an agent whose CNN is this
         detector's backbone (``CrestConfig.backbone_weights``), from the same forward pass."""
-        probs, appearance, grid = self._forward(rgb)
-        rows, regions = rows_from_probs(probs.numpy())
+        logits, appearance, grid = self.net(self._input(rgb))
+        s = self.config.image_size
+        full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
+        rows, regions = rows_from_logits(full)
         n, c = rows.shape[:2]
-        # Regions at the appearance map's resolution (stride 2): the mean of 2 x 2 blocks.
-        reg = torch.from_numpy(regions).float()
-        h, w = appearance.shape[-2:]
-        reg = F.adaptive_avg_pool2d(reg.view(n * c, 1, *reg.shape[-2:]), (h, w)).view(n, c, -1)
-        app = appearance.flatten(2)  # [N, A, h*w]
-        mass = reg.sum(-1, keepdim=True)
-        feats = torch.bmm(reg, app.transpose(1, 2)) / mass.clamp_min(1e-6)
-        feats = feats * (mass > 0)
-        return rows, feats.numpy().astype(np.float32), grid.numpy().astype(np.float32)
+        a, h, w = appearance.shape[1:]
+        feats = np.zeros((n, c, a), np.float32)
+        for i, found in enumerate(regions):
+            for cat, region in found.items():
+                # The region at the appearance map's resolution (stride 2): the share of each
+                # 2 x 2 block it covers; the vector is the appearance map averaged with it.
+                share = torch.from_numpy(region).float().view(h, s // h, w, s // w).mean((1, 3))
+                mass = share.sum()
+                vec = (appearance[i] * share).sum((1, 2)) / mass
+                feats[i, cat] = vec.numpy()
+        return rows, feats, grid.numpy().astype(np.float32)
 
     def map_shape(self) -> tuple[int, int, int]:
         """(C, h, w) of ``predict_with_map``'s backbone map at the detector's image size."""

@@ -502,15 +502,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
 def make_eval_env(
     observations: Sequence[str], render_size: int, max_steps: int | None, scenes: Any = "all"
 ) -> gym.Env:
-    """A single env for replaying fixed episodes (optimal lengths come from the list)."""
-    from mjnav import ENV_ID  # registers the env
+    """A single env for replaying fixed episodes (``mjnav.episodes.scoring.make_scoring_env``)."""
+    from mjnav.episodes.scoring import make_scoring_env
 
-    return gym.make(
-        ENV_ID,
-        scenes=scenes,
-        observations=tuple(observations),
-        render_size=render_size,
-        max_episode_steps=max_steps,
-        compute_optimal_length=False,
-        disable_env_checker=True,
-    )
+    return make_scoring_env(observations, render_size, max_steps, scenes)
