@@ -3,7 +3,7 @@ alone, then scored and recorded by ``mjnav eval`` / ``mjnav record`` like any ot
 
     pip install '.[sb3]'                                   # stable-baselines3 (and torch)
     python examples/sb3_ppo.py --minutes 5                 # train; writes models/sb3/ppo_mjnav.zip
-    mjnav eval --agent examples.sb3_ppo:load --size 64 --split val --episodes 40
+    mjnav eval --agent examples.sb3_ppo:load --split val --episodes 40    # --size 64: faster
     mjnav record --agent examples.sb3_ppo:load --size 64 --scenes val --episodes 2 --out sb3.rrd
 
 ``load(env, path=..., deterministic=True)`` is the entry point: it takes the env and returns an
@@ -52,6 +52,8 @@ class SB3Agent:
     def __init__(self, model: Any, deterministic: bool = True) -> None:
         self.model, self.deterministic = model, deterministic
         self.keys = tuple(model.observation_space.spaces)
+        shape = model.observation_space["rgb"].shape  # SB3 keeps images channel-first
+        self.side = shape[1] if shape[0] == 3 else shape[0]
 
     def reset(self) -> None:
         """PPO's MLP/CNN policy is stateless: nothing to forget between episodes."""
@@ -60,12 +62,21 @@ class SB3Agent:
         """The model's action for one observation."""
         # Only the keys it was trained on: a recording env also renders depth, segmentation...
         mine = {k: obs[k] for k in self.keys}
+        rgb = np.asarray(mine["rgb"])
+        if rgb.shape[:2] != (self.side, self.side):  # another render size: area-resize to its own
+            from PIL import Image
+
+            small = Image.fromarray(rgb).resize((self.side, self.side), Image.Resampling.BOX)
+            mine["rgb"] = np.asarray(small)
         action, _ = self.model.predict(mine, deterministic=self.deterministic)
         return int(np.asarray(action).reshape(-1)[0])
 
 
 def load(env: gym.Env, path: str | Path = DEFAULT_PATH, deterministic: bool = True) -> SB3Agent:
     """Entry point for ``--agent examples.sb3_ppo:load``: the saved model as an agent.
+
+    Images of another size than the model's (64 px) are area-resized to it, so the agent runs
+    at any ``--size`` (rendering at 64 is the fastest).
 
     Raises:
         ValueError: no model at ``path``, or an env whose observations do not fit it.
@@ -83,13 +94,8 @@ def load(env: gym.Env, path: str | Path = DEFAULT_PATH, deterministic: bool = Tr
             f"{path.name} reads observations {sorted(want.spaces)}; the env gives "
             f"{sorted(getattr(got, 'spaces', {}))} (use --observations rgb,target)"
         )
-    # SB3 stores images channel-first (it transposes the env's (H, W, 3) itself).
-    side = want["rgb"].shape[1] if want["rgb"].shape[0] == 3 else want["rgb"].shape[0]
-    if got["rgb"].shape != (side, side, 3):
-        raise ValueError(
-            f"{path.name} was trained on {side}x{side} images; the env renders "
-            f"{got['rgb'].shape[0]}x{got['rgb'].shape[1]} (use --size {side})"
-        )
+    if len(got["rgb"].shape) != 3 or got["rgb"].shape[2] != 3:
+        raise ValueError(f"{path.name} reads (H, W, 3) rgb images; the env gives {got['rgb']}")
     return SB3Agent(model, deterministic)
 
 

@@ -64,7 +64,10 @@ def test_config_is_frozen_and_keyword_only():
         ({"connections": ("C4",)}, "connections"),
         ({"connections": ("C1", "C1")}, "connections"),
         ({"connections": "C1"}, "string"),
-        ({"backbone": "vgg"}, r"backbone must be one of \['resnet18', 'light'\]"),
+        (
+            {"backbone": "vgg"},
+            r"backbone must be one of \['resnet18', 'light', 'efficientnet_lite0'\]",
+        ),
         ({"architecture": "ppo"}, "architecture"),
         ({"state_mlp": (128, 0)}, "state_mlp"),
         ({"critic_hidden": 0}, "critic_hidden"),

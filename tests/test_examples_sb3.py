@@ -44,10 +44,11 @@ def test_the_shipped_sb3_agent_is_scored_and_recorded(in_repo, tmp_path, capsys)
     assert rrd.stat().st_size > 0
 
 
-def test_it_refuses_an_env_it_was_not_trained_for(in_repo, capsys):
-    argv = ["eval", "--agent", SPEC, "--size", "32", "--episodes", "1", "--quiet"]
-    assert main(argv) == 2
-    assert "use --size 64" in capsys.readouterr().err
+def test_it_acts_at_any_render_size_and_refuses_what_it_cannot_read(in_repo, capsys):
+    argv = ["eval", "--agent", SPEC, "--size", "32", "--episodes", "1", "--max-steps", "3"]
+    assert main([*argv, "--quiet"]) == 0  # 32 px images are resized to its 64
+    assert main([*argv, "--observations", "target", "--quiet"]) == 2
+    assert "reads observations ['rgb', 'target']" in capsys.readouterr().err
     path = ["--agent-kwargs", "path=/no/such/model.zip"]
     assert main(["eval", "--agent", SPEC, "--size", "64", "--episodes", "1", *path]) == 2
     assert "no SB3 model" in capsys.readouterr().err

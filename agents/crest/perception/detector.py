@@ -141,6 +141,13 @@ class Detector:
         self.meta = dict(meta or {})
 
     @property
+    def score_threshold(self) -> float:
+        """The score from which a row counts as a detection: the operating point chosen on val
+        (``meta["score_threshold"]``, ``evaluate --calibrate``), else ``SCORE_THRESHOLD``. It
+        only scores the detector: an agent reads every row's score."""
+        return float(self.meta.get("score_threshold", SCORE_THRESHOLD))
+
+    @property
     def appearance_dim(self) -> int:
         """Width A of the appearance vectors."""
         return self.config.appearance_dim

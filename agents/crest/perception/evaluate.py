@@ -119,7 +119,10 @@ def average_precision(
 
 
 def objectnav_rates(
-    rows: np.ndarray, visible: np.ndarray, segmentation: np.ndarray
+    rows: np.ndarray,
+    visible: np.ndarray,
+    segmentation: np.ndarray,
+    threshold: float = SCORE_THRESHOLD,
 ) -> dict[str, float]:
     """Target recall at the success distance and the false-detection rate.
 
@@ -127,12 +130,13 @@ def objectnav_rates(
         rows: Predicted rows [N, C, 6].
         visible: [N, C] the 1.5 m rule per category.
         segmentation: [N, H, W] category per pixel (-1 elsewhere).
+        threshold: A row with at least this score is a detection.
 
     Returns:
         ``recall_at_success``, its pair count, ``false_detection_rate`` and its pair count.
     """
     n, c = visible.shape
-    detected = rows[:, :, 0] >= SCORE_THRESHOLD
+    detected = rows[:, :, 0] >= threshold
     present = np.zeros((n, c), bool)
     for i in range(n):
         cats = np.unique(segmentation[i])
@@ -147,7 +151,10 @@ def objectnav_rates(
 
 
 def breakdown(
-    rows: np.ndarray, visible: np.ndarray, segmentation: np.ndarray
+    rows: np.ndarray,
+    visible: np.ndarray,
+    segmentation: np.ndarray,
+    threshold: float = SCORE_THRESHOLD,
 ) -> tuple[dict[int, dict[str, Any]], list[dict[str, Any]]]:
     """Recall at the success distance and false detections per category, and recall by size.
 
@@ -161,7 +168,7 @@ def breakdown(
         one dict per ``SIZE_BINS`` bin: {pixels (a label such as "9-32"), recall, pairs}.
     """
     n, c = visible.shape
-    detected = rows[:, :, 0] >= SCORE_THRESHOLD
+    detected = rows[:, :, 0] >= threshold
     pixels = np.zeros((n, c), np.int64)
     for i in range(n):
         counts = np.bincount(segmentation[i].ravel().astype(np.int64) + 1, minlength=c + 1)
@@ -200,13 +207,15 @@ def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
     size = int(data["size"])
     m, per = average_precision(rows, data["detections"], size)
     gt_rates = objectnav_rates(data["detections"], data["visible"], data["segmentation"])
-    per_cat, by_size = breakdown(rows, data["visible"], data["segmentation"])
+    thr = det.score_threshold
+    per_cat, by_size = breakdown(rows, data["visible"], data["segmentation"], thr)
     return {
         "frames": len(rows),
         "scenes": [str(s) for s in data["scenes"]],
         "map50": m,
         "ap50": {CATEGORIES[c]: a for c, a in sorted(per.items())},
-        **objectnav_rates(rows, data["visible"], data["segmentation"]),
+        **objectnav_rates(rows, data["visible"], data["segmentation"], thr),
+        "score_threshold": thr,
         "gt_detector_recall_at_success": gt_rates["recall_at_success"],
         "image_size": size,
         "per_category": {
@@ -216,6 +225,21 @@ def evaluate(det: Detector, data: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+#: The thresholds ``calibrate`` tries, lowest first.
+THRESHOLDS: tuple[float, ...] = tuple(round(0.5 + 0.05 * k, 2) for k in range(9))
+
+
+def calibrate(det: Detector, data: dict[str, Any], max_false_rate: float = 0.02) -> float:
+    """The lowest score threshold (``THRESHOLDS``) whose false-detection rate on ``data`` (the
+    val frames) is at most ``max_false_rate``; the highest one if none is."""
+    rows = predict_all(det, data["rgb"])
+    for thr in THRESHOLDS:
+        rates = objectnav_rates(rows, data["visible"], data["segmentation"], thr)
+        if rates["false_detection_rate"] <= max_false_rate:
+            return thr
+    return THRESHOLDS[-1]
+
+
 def format_table(result: dict[str, Any]) -> str:
     """Markdown: the headline numbers, the categories, then recall by target size."""
 
@@ -223,6 +247,8 @@ def format_table(result: dict[str, Any]) -> str:
         return "-" if v is None else f"{v:.{digits}f}"
 
     lines = [
+        f"score threshold {result.get('score_threshold', SCORE_THRESHOLD)}",
+        "",
         "| frames | mAP@0.5 | target recall at 1.5 m | false-detection rate |",
         "|---:|---:|---:|---:|",
         f"| {result['frames']} | {result['map50']:.3f} | {result['recall_at_success']:.3f} "
@@ -259,6 +285,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--split", default="test", choices=("train", "val", "test"))
     p.add_argument("--json", default=None, help="also write the result here")
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument(
+        "--calibrate",
+        type=float,
+        default=None,
+        metavar="MAX_FALSE_RATE",
+        help="choose the detector's score threshold on this split (use val): the lowest with a "
+        "false-detection rate <= MAX_FALSE_RATE; writes it into the detector file's meta",
+    )
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
     try:
@@ -267,6 +301,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    if args.calibrate is not None:
+        if args.split == "test":
+            print("error: calibrate on val (the test frames score the result)", file=sys.stderr)
+            return 2
+        det.meta["score_threshold"] = calibrate(det, data, args.calibrate)
+        det.meta["score_threshold_from"] = f"{args.split}, false-detection rate <= {args.calibrate}"
+        det.save(args.detector)
+        print(f"score threshold {det.meta['score_threshold']} -> {args.detector}")
     result = {"split": args.split, "detector": args.detector, **evaluate(det, data)}
     print(format_table(result))
     if args.json:
