@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.mjnav-installed
 export MUJOCO_GL ?= egl
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup demo test test-all viewer-check lint format train bench clean
+.PHONY: setup demo test test-all fuzz viewer-check lint format train bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -25,6 +25,9 @@ test: $(STAMP)  ## the test suite (slow tests excluded; `make test-all` runs the
 
 test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ""
+
+fuzz: $(STAMP)  ## the env fuzzed against its invariants for hours (Hypothesis' long profile)
+	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest -q tests/test_env_fuzz.py
 
 viewer-check: $(STAMP)  ## the real Rerun viewer (headless) opens an episode and a training run
 	@command -v Xvfb >/dev/null && ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || { \

@@ -188,7 +188,10 @@ class ObjectNavEnv(gym.Env):
                 "step() called before reset() or after the episode ended; call reset()"
             )
         try:
-            # operator.index takes ints, numpy integers and 0-d integer arrays, not floats or str.
+            # operator.index takes ints, numpy integers and 0-d integer arrays, not floats or str;
+            # a bool is an int to Python, but as an action it is a caller's bug.
+            if isinstance(action, bool | np.bool_) or getattr(action, "dtype", None) == bool:
+                raise TypeError(action)
             a = Action(operator.index(action))
         except (ValueError, TypeError):
             valid = ", ".join(f"{x.value}={x.name}" for x in Action)
