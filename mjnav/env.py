@@ -190,7 +190,8 @@ class ObjectNavEnv(gym.Env):
         try:
             # operator.index takes ints, numpy integers and 0-d integer arrays, not floats or str;
             # a bool is an int to Python, but as an action it is a caller's bug.
-            if isinstance(action, bool | np.bool_) or getattr(action, "dtype", None) == bool:
+            dtype = getattr(action, "dtype", None)
+            if isinstance(action, bool | np.bool_) or (dtype is not None and dtype.kind == "b"):
                 raise TypeError(action)
             a = Action(operator.index(action))
         except (ValueError, TypeError):

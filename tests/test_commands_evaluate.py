@@ -40,6 +40,10 @@ def no_act(env):
     return object()
 
 
+def buggy(env):
+    raise TypeError("a bug inside the factory")
+
+
 NOT_CALLABLE = 3
 '''
 
@@ -75,13 +79,14 @@ def test_evaluate_agent_takes_an_object_a_factory_or_a_spec(user_module):
     kw = {"split": "val", "episodes": 4, "render_size": 32, "max_steps": 5}
     by_spec = mjnav.evaluate_agent(f"{user_module}:make", **kw)
     by_factory = mjnav.evaluate_agent(mod.make, **kw)
+    by_class = mjnav.evaluate_agent(mod.Forward, **kw)  # a class taking the env is a factory
     agent = mod.Forward(None)
     by_object = mjnav.evaluate_agent(agent, **kw)
     assert agent.resets == 4  # reset() before every episode
-    rows = [by_spec, by_factory, by_object]
-    assert {r["name"] for r in rows} == {f"{user_module}:make", "make", "Forward"}
+    rows = [by_spec, by_factory, by_class, by_object]
+    assert [r["name"] for r in rows] == [f"{user_module}:make", "make", "Forward", "Forward"]
     lengths = [[e["episode_length"] for e in r["records"]] for r in rows]
-    assert lengths[0] == lengths[1] == lengths[2]
+    assert lengths[0] == lengths[1] == lengths[2] == lengths[3]
     for key in ("success", "spl", "success_l5", "spl_l5", "dts", "episodes", "per_kind"):
         assert key in by_spec
 
@@ -104,6 +109,26 @@ def test_eval_refuses_what_does_not_fit_clearly(user_module, capsys, spec, kwarg
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert message in err, err
+
+
+def test_a_bug_inside_a_factory_reaches_the_user_as_it_is(user_module):
+    with pytest.raises(TypeError, match="a bug inside the factory"):
+        mjnav.evaluate_agent(f"{user_module}:buggy", episodes=1, render_size=32, max_steps=2)
+
+
+def test_train_scenes_as_a_comma_separated_list(capsys):
+    argv = ["eval", "--agent", "random", "--split", "train", "--scenes", "bathroom_07,bedroom_20"]
+    assert main([*argv, "--episodes", "2", "--max-steps", "2", "--quiet"]) == 0
+    assert "bathroom" in capsys.readouterr().out
+
+
+def test_reference_rows_keep_the_layout_of_a_checkpoints(tmp_path):
+    out = tmp_path / "random.json"
+    assert main(["eval", "--agent", "random", *SHORT, "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    for key in ("agent", "greedy", "checkpoint", "checkpoint_sha256", "step", "max_steps"):
+        assert key in doc
+    assert doc["agent"] == "random" and doc["checkpoint"] is None
 
 
 def test_agent_kwargs_parse_literals_and_refuse_bad_keys():

@@ -340,6 +340,17 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
         cached.close()
     with pytest.raises(ValueError, match="max_bytes"):
         PoseCache(0)
+    # Two detectors sharing one cache never read each other's outputs.
+    other = LearnedDetections(make(), _detector(seed=1), cache)
+    try:
+        c, _ = other.reset(seed=4)
+        np.testing.assert_array_equal(
+            c["detections"], _detector(seed=1).predict(c["rgb"][None])[0][0]
+        )
+        assert _detector(seed=1).fingerprint != det.fingerprint
+        assert _detector().fingerprint == _detector().fingerprint
+    finally:
+        other.close()
     small = PoseCache(3 * got_bytes(b))  # room for three poses: the oldest goes first
     for i in range(5):
         small.put((i,), (b["detections"].copy(), b["detection_features"].copy()))

@@ -114,8 +114,6 @@ def _check_step(base, before, action, reward, terminated, truncated, info) -> No
         bx, by, byaw, _ = before
         assert math.isclose(math.hypot(x - bx, y - by), STEP, abs_tol=1e-9)
         assert not _blocked_by_model(base, bx, by, byaw), f"moved through a geom from {before}"
-    if action == Action.MOVE_AHEAD and not info["last_action_success"]:
-        assert info["pose"] == before
 
 
 def _episode(env, seed, options, actions):

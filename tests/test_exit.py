@@ -74,8 +74,13 @@ def test_vector_envs_and_recorders_left_open_exit_cleanly(tmp_path):
     )
     assert done.returncode == 0, done.stderr
     assert done.stderr == ""
-    assert (tmp_path / "left_open.rrd").stat().st_size > 0
+    from rrd_helpers import read_rrd, verify
+
+    path = tmp_path / "left_open.rrd"
     assert not (tmp_path / "left_open.rrd.partial").exists()
+    verify(path)  # a complete file (footer written), which rerun reads
+    entities = read_rrd(path)
+    assert "/episodes/success" in entities  # the committed episode's summary is there
 
 
 def test_close_is_idempotent():

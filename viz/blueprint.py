@@ -7,8 +7,8 @@ from typing import Any
 
 import rerun.blueprint as rrb
 
-#: rerun-sdk 0.41-0.45 let a blueprint set the time panel's play state; 0.46 dropped it (the
-#: viewer then opens a file paused on its last frame, where the whole path is drawn).
+#: rerun-sdk 0.41-0.45 let a blueprint set the time panel's play state; 0.46 dropped it (its
+#: viewer opens a file playing from the first tick: seen in the headless viewer, viz/README.md).
 _HAS_PLAY_STATE = "play_state" in inspect.signature(rrb.TimePanel.__init__).parameters
 
 
@@ -87,7 +87,7 @@ def episode_blueprint(*, follow: bool = False) -> rrb.Blueprint:
 
     With rerun-sdk < 0.46 the file opens playing the ``step`` timeline at ``EPISODE_FPS``, and
     with `follow` on the last frame instead (the whole path drawn: what the README's screenshot
-    shows); from 0.46 the viewer chooses (it opens a file on its last frame).
+    shows); from 0.46 the viewer chooses (it opens a file playing from the first tick).
     """
     scene, ego = _episode_views()
     return rrb.Blueprint(

@@ -18,7 +18,7 @@ from mjnav.commands.evaluate import build_parser
 from mjnav.episodes.scoring import (
     TRAIN_SAMPLE_SEED,
     episode_list,
-    evaluate_agent,
+    evaluate_reference,
     format_result,
     make_scoring_env,
     score,
@@ -71,29 +71,18 @@ def evaluate(
     Raises:
         ValueError: bad split or scenes, or an unreadable checkpoint (``CheckpointError``).
     """
-    if isinstance(scenes, str) and "," in scenes:
-        scenes = [s.strip() for s in scenes.split(",") if s.strip()]
     if agent_kind in ("random", "oracle"):
-        result = evaluate_agent(
+        return evaluate_reference(
             agent_kind,
             split=split,
             episodes=episodes,
             scenes=scenes,
-            observations=("target",),  # random and oracle need no image: nothing is rendered
-            render_size=size or 64,
             max_steps=max_steps,
-            name=name,
+            size=size,
             seed=seed,
+            name=name,
             progress_bar=progress_bar,
         )
-        return {
-            **result,
-            "agent": agent_kind,
-            "greedy": True,
-            "checkpoint": None,
-            "checkpoint_sha256": None,
-            "step": None,
-        }
     if agent_kind != "checkpoint":
         raise ValueError(f"unknown agent {agent_kind!r}; valid: checkpoint, random, oracle")
     if not checkpoint:

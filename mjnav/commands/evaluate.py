@@ -93,7 +93,7 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
 
 
 def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
-    from mjnav.episodes.scoring import evaluate_agent
+    from mjnav.episodes.scoring import evaluate_agent, evaluate_reference
 
     kwargs = parse_agent_kwargs(args.agent_kwargs)
     user = is_entry_point(agent)
@@ -125,18 +125,27 @@ def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
         )
     if args.sample:
         raise ValueError("--sample is for a checkpoint")
-    observations = (
-        tuple(k.strip() for k in args.observations.split(",") if k.strip())
-        if user
-        else ("target",)  # random and oracle need no image: nothing is rendered
-    )
+    if not user and agent not in ("random", "oracle"):
+        raise ValueError(f"unknown agent {agent!r}; valid: {AGENT_SPECS}")
+    if not user:
+        return evaluate_reference(
+            agent,
+            split=args.split,
+            episodes=args.episodes,
+            scenes=args.scenes,
+            max_steps=args.max_steps,
+            size=args.size,
+            seed=args.seed,
+            name=args.name,
+            progress_bar=not args.quiet,
+        )
     result = evaluate_agent(
         agent,
         split=args.split,
         episodes=args.episodes,
         scenes=args.scenes,
-        observations=observations,
-        render_size=args.size or (224 if user else 64),
+        observations=tuple(k.strip() for k in args.observations.split(",") if k.strip()),
+        render_size=args.size or 224,
         max_steps=args.max_steps,
         name=args.name,
         seed=args.seed,

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ast
 import importlib
+import inspect
 import os
 import sys
 from collections.abc import Iterable
@@ -77,6 +78,26 @@ def load_entry_point(spec: str) -> Any:
     return obj
 
 
+def check_factory(factory: Any, name: str, env: Any, kwargs: dict[str, Any] | None) -> None:
+    """Refuse a factory that cannot be called as ``factory(env, **kwargs)`` (before calling it,
+    so that a ``TypeError`` raised inside a user's factory reaches the user as it is).
+
+    Raises:
+        ValueError: the call does not fit the factory's signature.
+    """
+    try:
+        signature = inspect.signature(factory)
+    except (TypeError, ValueError):  # a builtin without a signature: let the call decide
+        return
+    try:
+        signature.bind(env, **(kwargs or {}))
+    except TypeError as err:
+        raise ValueError(
+            f"agent {name!r} must be callable as NAME(env, **kwargs) "
+            f"(kwargs: {sorted(kwargs or {})}): {err}"
+        ) from err
+
+
 def make_agent(
     spec: str,
     env: gym.Env,
@@ -111,8 +132,10 @@ def make_agent(
         path = spec.split(":", 1)[1]
         if not path or not Path(path).is_file():
             raise ValueError(f"checkpoint file not found: {path!r} (give --agent checkpoint:PATH)")
+        # The CResT agent is reached by name, as any user's entry point is: mjnav itself never
+        # imports agents (it may not be installed).
         try:
-            from agents.crest.agent import load_agent
+            load_agent = importlib.import_module("agents.crest.agent").load_agent
         except ImportError as err:
             raise ImportError(
                 "--agent checkpoint:PATH needs the CResT agent (agents.crest.agent.load_agent) "
@@ -125,13 +148,8 @@ def make_agent(
     factory = load_entry_point(spec)
     if not callable(factory):
         raise ValueError(f"agent {spec!r} is a {type(factory).__name__}, not a callable")
-    try:
-        agent = factory(env, **(kwargs or {}))
-    except TypeError as err:
-        raise ValueError(
-            f"agent {spec!r} must be callable as NAME(env, **kwargs) "
-            f"(kwargs: {sorted(kwargs or {})}): {err}"
-        ) from err
+    check_factory(factory, spec, env, kwargs)
+    agent = factory(env, **(kwargs or {}))  # errors inside the factory are the factory's own
     if not callable(getattr(agent, "act", None)):
         raise ValueError(
             f"agent {spec!r} returned a {type(agent).__name__} without act(obs, info); an agent "

@@ -40,6 +40,8 @@ def episode_list(
     Raises:
         ValueError: unknown split, or ``train`` without ``train_scenes``.
     """
+    if isinstance(train_scenes, str) and "," in train_scenes:
+        train_scenes = [name.strip() for name in train_scenes.split(",") if name.strip()]
     if split == "train":
         if not train_scenes:
             raise ValueError(
@@ -136,9 +138,11 @@ def evaluate_agent(
 
     Args:
         agent: An object with ``act(obs, info)`` (and optionally ``reset()``), a callable
-            ``factory(env, **agent_kwargs)`` that returns one, or an agent spec string
-            (``random``, ``oracle``, ``checkpoint:PATH``, ``PKG.MODULE:NAME``:
-            ``mjnav.episodes.registry``).
+            ``factory(env, **agent_kwargs)`` that returns one (a class taking the env is one),
+            or an agent spec string (``random``, ``oracle``, ``checkpoint:PATH``,
+            ``PKG.MODULE:NAME``: ``mjnav.episodes.registry``). A checkpoint is scored in the
+            env it was trained for (its render size and perception; ``observations`` and
+            ``render_size`` do not apply).
         split: ``train``, ``val`` or ``test``.
         episodes: First N episodes of the list, spread across kinds (None: all 1000).
         scenes: Training scenes for ``split="train"``.
@@ -157,19 +161,36 @@ def evaluate_agent(
     Raises:
         ValueError: a bad split, scenes or agent.
     """
-    from mjnav.episodes.registry import make_agent
+    import importlib
 
+    from mjnav.episodes.registry import check_factory, make_agent
+
+    if isinstance(agent, str) and agent.startswith("checkpoint:"):
+        # A CResT checkpoint brings its own env (render size, perception): its evaluation does.
+        crest = importlib.import_module("agents.crest.evaluate")
+        return crest.evaluate(
+            "checkpoint",
+            split=split,
+            checkpoint=agent.split(":", 1)[1],
+            episodes=episodes,
+            scenes=scenes,
+            max_steps=max_steps,
+            seed=seed,
+            name=name,
+            progress_bar=progress_bar,
+        )
     eps = episode_list(split, episodes, train_scenes=scenes)
     env = make_scoring_env(observations, render_size, max_steps)
     try:
         if isinstance(agent, str):
             actor = make_agent(agent, env, seed=seed, kwargs=agent_kwargs)
             name = name or agent
-        elif callable(getattr(agent, "act", None)):
+        elif callable(getattr(agent, "act", None)) and not isinstance(agent, type):
             if agent_kwargs:
                 raise ValueError("agent_kwargs is for a factory or a spec, not an agent object")
             actor = agent
-        elif callable(agent):
+        elif callable(agent):  # a factory, or a class taking the env
+            check_factory(agent, getattr(agent, "__name__", repr(agent)), env, agent_kwargs)
             actor = agent(env, **(agent_kwargs or {}))
             if not callable(getattr(actor, "act", None)):
                 raise ValueError(f"the agent factory returned a {type(actor).__name__} without act")
@@ -184,6 +205,49 @@ def evaluate_agent(
         )
     finally:
         env.close()
+
+
+def evaluate_reference(
+    kind: str,
+    *,
+    split: str,
+    episodes: int | None = None,
+    scenes: Sequence[str] | str | None = None,
+    max_steps: int | None = None,
+    size: int | None = None,
+    seed: int = 0,
+    name: str | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """The random or oracle agent's row, in the layout of a checkpoint's (``mjnav eval``).
+
+    They need no image: the env renders only ``target`` (``size`` only sizes the camera).
+
+    Raises:
+        ValueError: ``kind`` is not ``random`` or ``oracle``, or a bad split or scenes.
+    """
+    if kind not in ("random", "oracle"):
+        raise ValueError(f"a reference agent is random or oracle, not {kind!r}")
+    result = evaluate_agent(
+        kind,
+        split=split,
+        episodes=episodes,
+        scenes=scenes,
+        observations=("target",),
+        render_size=size or 64,
+        max_steps=max_steps,
+        name=name,
+        seed=seed,
+        progress_bar=progress_bar,
+    )
+    return {
+        **result,
+        "agent": kind,
+        "greedy": True,
+        "checkpoint": None,
+        "checkpoint_sha256": None,
+        "step": None,
+    }
 
 
 class ProgressBar:

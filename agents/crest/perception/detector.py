@@ -139,6 +139,21 @@ class Detector:
         self.net = net.eval()
         self.config: DetectorConfig = net.config
         self.meta = dict(meta or {})
+        self._fingerprint: str | None = None
+
+    @property
+    def fingerprint(self) -> str:
+        """SHA-256 (hex, 16 digits) of the config and weights: equal detectors, equal outputs.
+        Keys caches of its outputs (``PoseCache``) so that two detectors never share entries."""
+        if self._fingerprint is None:
+            import hashlib
+
+            h = hashlib.sha256(repr(sorted(self.config.to_dict().items())).encode())
+            for k, v in self.net.state_dict().items():
+                h.update(k.encode())
+                h.update(v.detach().cpu().contiguous().numpy().tobytes())
+            self._fingerprint = h.hexdigest()[:16]
+        return self._fingerprint
 
     @property
     def score_threshold(self) -> float:

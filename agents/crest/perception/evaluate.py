@@ -290,8 +290,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         type=float,
         default=None,
         metavar="MAX_FALSE_RATE",
-        help="choose the detector's score threshold on this split (use val): the lowest with a "
-        "false-detection rate <= MAX_FALSE_RATE; writes it into the detector file's meta",
+        help="choose the detector's score threshold on the val split: the lowest with a "
+        "false-detection rate <= MAX_FALSE_RATE; writes it into the detector file's meta, which "
+        "changes the file's SHA-256 (checkpoints trained on the file before then refuse it: "
+        "calibrate before training on it)",
     )
     args = p.parse_args(argv)
     torch.set_num_threads(args.threads)
@@ -302,8 +304,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"error: {err}", file=sys.stderr)
         return 2
     if args.calibrate is not None:
-        if args.split == "test":
-            print("error: calibrate on val (the test frames score the result)", file=sys.stderr)
+        if args.split != "val":
+            print("error: --calibrate chooses the threshold on --split val", file=sys.stderr)
             return 2
         det.meta["score_threshold"] = calibrate(det, data, args.calibrate)
         det.meta["score_threshold_from"] = f"{args.split}, false-detection rate <= {args.calibrate}"

@@ -101,11 +101,12 @@ class PoseCache:
     mjnav's scenes are static, so an observation is a pure function of the scene, the render
     size and the pose: the detector's rows and appearance vectors for a pose seen before can be
     reused instead of recomputed. An RL agent revisits poses all the time (every episode of a
-    scene starts near the same spots and ends near the same targets), so this amortises most of
-    the detector's cost in training. Keys are the env's ``info["scene"]`` and ``info["pose"]``
-    (bitwise-equal floats: only a pose rendered from the very same inputs hits), so a hit
-    returns exactly what the detector would; the agent still sees only what the detector made
-    of the ``rgb``.
+    scene starts near the same spots and ends near the same targets), so this amortises part of
+    the detector's cost in training (the hit rate is logged). Keys are the detector's
+    fingerprint, the env's ``info["scene"]`` and ``info["pose"]`` (bitwise-equal floats: only a
+    pose rendered from the very same inputs hits) and the image size, so a hit returns exactly
+    what the detector would;
+    the agent still sees only what the detector made of the ``rgb``.
 
     Args:
         max_bytes: Memory the cached arrays may take (least recently used dropped first): an
@@ -209,7 +210,13 @@ class LearnedDetections(gym.Wrapper):
         use_cache = self.cache is not None and info is not None and "pose" in info
         key = None
         if use_cache and "scene" in info:
-            key = (info["scene"], rgb.shape, self.backbone_map, *(float(v) for v in info["pose"]))
+            key = (
+                self.detector.fingerprint,
+                info["scene"],
+                rgb.shape,
+                self.backbone_map,
+                *(float(v) for v in info["pose"]),
+            )
         got = self.cache.get(key) if key is not None and self.cache is not None else None
         if got is None:
             if self.backbone_map:

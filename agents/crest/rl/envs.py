@@ -28,7 +28,7 @@ def _process_detector(path: str, sha256: str | None) -> Any:
 
 
 @functools.lru_cache(maxsize=2)
-def _process_cache(path: str, megabytes: int) -> Any:
+def _process_cache(path: str, sha256: str | None, megabytes: int) -> Any:
     """One pose cache per process and detector, shared by its envs (their scenes differ)."""
     from agents.crest.perception.wrapper import PoseCache
 
@@ -109,7 +109,11 @@ def _make_env(
             import torch
 
             torch.set_num_threads(1)
-        cache = _process_cache(perception, perception_cache_mb) if perception_cache_mb else None
+        cache = (
+            _process_cache(perception, perception_sha256, perception_cache_mb)
+            if perception_cache_mb
+            else None
+        )
         detector = _process_detector(perception, perception_sha256)
         env = LearnedDetections(env, detector, cache, backbone_map=perception_map)
     return env
