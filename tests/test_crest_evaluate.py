@@ -214,3 +214,15 @@ def test_probe_collects_labelled_random_walk_states():
     data = collect(30, seed=0, render_size=32, scenes=["bathroom_07"])
     assert data["rgb"].shape == (30, 32, 32, 3) and data["detections"].shape == (30, 22, 6)
     assert data["label"].dtype == bool and data["target"].shape == (30,)
+
+
+def test_evaluate_agent_scores_a_checkpoint_in_its_own_env(tiny_checkpoint):
+    """``mjnav.evaluate_agent("checkpoint:PATH")`` gives ``mjnav eval --checkpoint``'s row: the
+    checkpoint's render size and inputs, not the API's defaults."""
+    import mjnav
+
+    kw = {"split": "val", "episodes": 2, "max_steps": 3}
+    by_api = mjnav.evaluate_agent(f"checkpoint:{tiny_checkpoint}", **kw)
+    direct = evaluate.evaluate("checkpoint", checkpoint=str(tiny_checkpoint), **kw)
+    assert by_api["checkpoint_sha256"] == direct["checkpoint_sha256"]
+    assert by_api["records"] == direct["records"]
