@@ -228,16 +228,17 @@ class Detector:
 
     @torch.inference_mode()
     def _forward(self, rgb: Any) -> tuple[Tensor, Tensor, Tensor]:
-        """Probabilities [N, 23, S, S], the appearance map (stride 2) and the backbone map."""
+        """Logits at full resolution [N, 23, S, S], the appearance map (stride 2) and the
+        backbone map."""
         logits, appearance, grid = self.net(self._input(rgb))
         s = self.config.image_size
         full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
-        return full.softmax(1), appearance, grid
+        return full, appearance, grid
 
     def probabilities(self, rgb: Any) -> tuple[Tensor, Tensor]:
         """Per-pixel category probabilities [N, 23, S, S] and the appearance map at stride 2."""
-        probs, appearance, _ = self._forward(rgb)
-        return probs, appearance
+        logits, appearance, _ = self._forward(rgb)
+        return logits.softmax(1), appearance
 
     @torch.inference_mode()
     def predict(self, rgb: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -253,9 +254,8 @@ class Detector:
         """``predict``'s rows and appearance vectors, plus the backbone's stride-16 map
         [N, 256, S/16, S/16] (float32): the frozen global feature of an agent whose CNN is this
         detector's backbone (``CrestConfig.backbone_weights``), from the same forward pass."""
-        logits, appearance, grid = self.net(self._input(rgb))
+        full, appearance, grid = self._forward(rgb)
         s = self.config.image_size
-        full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
         rows, regions = rows_from_logits(full)
         n, c = rows.shape[:2]
         a, h, w = appearance.shape[1:]

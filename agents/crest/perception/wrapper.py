@@ -207,9 +207,8 @@ class LearnedDetections(gym.Wrapper):
             info: The env's info; with a cache, its ``scene`` and ``pose`` key the look-up.
         """
         rgb = np.asarray(observation["rgb"])
-        use_cache = self.cache is not None and info is not None and "pose" in info
         key = None
-        if use_cache and "scene" in info:
+        if self.cache is not None and info is not None and "pose" in info and "scene" in info:
             key = (
                 self.detector.fingerprint,
                 info["scene"],
@@ -217,7 +216,7 @@ class LearnedDetections(gym.Wrapper):
                 self.backbone_map,
                 *(float(v) for v in info["pose"]),
             )
-        got = self.cache.get(key) if key is not None and self.cache is not None else None
+        got = self.cache.get(key) if key is not None else None
         if got is None:
             if self.backbone_map:
                 rows, feats, grid = self.detector.predict_with_map(rgb[None])
@@ -225,7 +224,7 @@ class LearnedDetections(gym.Wrapper):
             else:
                 rows, feats = self.detector.predict(rgb[None])
                 got = (rows[0], feats[0])
-            if key is not None and self.cache is not None:
+            if key is not None:
                 self.cache.put(key, got)
         # Copies: an observation never shares memory with the cache (nor with the last one).
         out = {**observation, "detections": got[0].copy(), FEATURES_KEY: got[1].copy()}
