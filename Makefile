@@ -27,14 +27,14 @@ test-all: $(STAMP)
 	$(BIN)/python -m pytest -q -m ""
 
 fuzz: $(STAMP)  ## the env fuzzed against its invariants for hours (Hypothesis' long profile)
-	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest -q tests/test_env_fuzz.py
+	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest -q tests/mjnav/test_env_fuzz.py
 
 viewer-check: $(STAMP)  ## the real Rerun viewer (headless) opens an episode and a training run
 	@command -v Xvfb >/dev/null && ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || { \
 	  echo "installing xvfb and mesa-vulkan-drivers (the headless viewer's display and Vulkan)"; \
 	  $(SUDO) apt-get update -qq && \
 	  $(SUDO) env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq xvfb mesa-vulkan-drivers; }
-	$(BIN)/python -m pytest -q -m slow tests/test_viewer.py
+	$(BIN)/python -m pytest -q -m slow tests/viz/test_viewer.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

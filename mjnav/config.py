@@ -32,6 +32,12 @@ class ObjectNavConfig:
     compute_optimal_length: bool = True
     """Solve the shortest path at reset for ``info["optimal_length"]`` (needed for SPL); when
     False the key holds -1 and resets are cheaper."""
+    distance_every_step: bool = True
+    """Put ``info["distance_to_success"]`` in the info of every reset and step (True), or only in
+    that of the step that ends the episode (False), which is all that the DTS metric reads. It
+    costs a ray cast and a geodesic look-up per step (and the scene's distance field once per
+    target category), which a training loop that never reads it can skip. With False, end
+    episodes with ``step_limit``: a ``TimeLimit`` wrapper ends them where the env cannot see."""
     scene_cache_size: int = 4
     """How many compiled scenes (each with its own GL context) an env keeps alive."""
     obs_cache_size: int = 0
@@ -54,6 +60,10 @@ class ObjectNavConfig:
             not isinstance(self.step_limit, int) or self.step_limit < 1
         ):
             raise ValueError(f"step_limit must be a positive int or None, got {self.step_limit!r}")
+        if not isinstance(self.distance_every_step, bool):
+            raise ValueError(
+                f"distance_every_step must be True or False, got {self.distance_every_step!r}"
+            )
         if not isinstance(self.scene_cache_size, int) or self.scene_cache_size < 1:
             raise ValueError(
                 f"scene_cache_size must be a positive int, got {self.scene_cache_size!r}"

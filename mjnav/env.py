@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import operator
-from collections import OrderedDict
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from mjnav._cache import LRU
 from mjnav.catalog import CATEGORIES, CATEGORY_INDEX, parse_name
 from mjnav.config import ObjectNavConfig
 from mjnav.navigation import NavMesh
@@ -64,6 +64,11 @@ class ObjectNavEnv(gym.Env):
     elsewhere (``step_limit`` overrides; ``gym.make(max_episode_steps=N)`` adds Gymnasium's
     TimeLimit on top, which can only shorten episodes).
 
+    ## Info
+    ``scene``, ``target_name``, ``pose``, ``last_action_success``, ``success``, ``episode_length``,
+    ``optimal_length`` and ``distance_to_success`` (docs/spec.md §5); the last only on the final
+    step with ``distance_every_step=False``.
+
     ## Arguments
     ``gymnasium.make(mjnav.ENV_ID, scenes="train", observations=("rgb", "target"),
     render_size=224, step_limit=None, render_mode=None, ...)``; see ``ObjectNavConfig``.
@@ -88,9 +93,8 @@ class ObjectNavEnv(gym.Env):
             self.config.observations, self.config.render_size
         )
         self.action_space = spaces.Discrete(len(Action))
-        self._worlds: OrderedDict[str, World] = OrderedDict()
+        self._new_caches()
         self._world: World | None = None
-        self._obs_cache: OrderedDict[tuple, dict[str, np.ndarray]] = OrderedDict()
         self._lp: LatticePose | None = None
         self._target = 0
         self._steps = 0
@@ -101,17 +105,13 @@ class ObjectNavEnv(gym.Env):
 
     # ------------------------------------------------------------------------- world cache
 
+    def _new_caches(self) -> None:
+        # A compiled scene pushed out frees its GL context now, not at GC.
+        self._worlds: LRU[str, World] = LRU(self.config.scene_cache_size, World.close)
+        self._obs_cache: LRU[tuple, dict[str, np.ndarray]] = LRU(max(1, self.config.obs_cache_size))
+
     def _get_world(self, name: str) -> World:
-        world = self._worlds.get(name)
-        if world is None:
-            world = World(name, self.config.render_size)
-            self._worlds[name] = world
-            while len(self._worlds) > self.config.scene_cache_size:
-                # The oldest goes (never the new one); frees its GL context now, not at GC.
-                _, old = self._worlds.popitem(last=False)
-                old.close()
-        self._worlds.move_to_end(name)
-        return world
+        return self._worlds.get_or_make(name, lambda: World(name, self.config.render_size))
 
     # ------------------------------------------------------------------------- gymnasium API
 
@@ -218,7 +218,7 @@ class ObjectNavEnv(gym.Env):
         limit = self.config.step_limit or DEFAULT_MAX_STEPS[world.scene.kind]
         truncated = not terminated and self._steps >= limit
         self._done = terminated or truncated
-        return self._observe(), float(reward), terminated, truncated, self._info()
+        return self._observe(), float(reward), terminated, truncated, self._info(self._done)
 
     def render(self) -> np.ndarray | None:
         """Top-down view of the room with the agent (``render_mode="rgb_array"``)."""
@@ -242,15 +242,10 @@ class ObjectNavEnv(gym.Env):
         assert world is not None and lp is not None
         if not self.config.obs_cache_size:
             return self._render_obs(world, lp)
-        key = (world.scene.name, lp.key())
-        images = self._obs_cache.get(key)
-        if images is None:
-            images = {k: v for k, v in self._render_obs(world, lp).items() if k != "target"}
-            self._obs_cache[key] = images
-            if len(self._obs_cache) > self.config.obs_cache_size:
-                self._obs_cache.popitem(last=False)
-        else:
-            self._obs_cache.move_to_end(key)
+        images = self._obs_cache.get_or_make(
+            (world.scene.name, lp.key()),
+            lambda: {k: v for k, v in self._render_obs(world, lp).items() if k != "target"},
+        )
         # Fresh arrays every step: a caller may keep or modify what it was given.
         obs: dict[str, Any] = {k: v.copy() for k, v in images.items()}
         if "target" in self.config.observations:
@@ -260,11 +255,12 @@ class ObjectNavEnv(gym.Env):
     def _render_obs(self, world: World, lp: LatticePose) -> dict[str, Any]:
         return world.sensors.observe(lp.pose(), self.config.observations, self._target)
 
-    def _info(self) -> dict[str, Any]:
+    def _info(self, final: bool = False) -> dict[str, Any]:
+        """The step's info; ``final``: this step ends the episode."""
         world, lp = self._world, self._lp
         assert world is not None and lp is not None
         pose = lp.pose()
-        return {
+        info = {
             "scene": world.scene.name,
             "target_name": CATEGORIES[self._target],
             "pose": (pose.x, pose.y, pose.yaw_deg, pose.pitch_deg),
@@ -272,8 +268,10 @@ class ObjectNavEnv(gym.Env):
             "success": self._success,
             "episode_length": self._steps,
             "optimal_length": self._optimal,
-            "distance_to_success": world.nav.distance_to_success(lp, self._target),
         }
+        if final or self.config.distance_every_step:
+            info["distance_to_success"] = world.nav.distance_to_success(lp, self._target)
+        return info
 
     # ------------------------------------------------------------------------- pickling
 
@@ -287,8 +285,7 @@ class ObjectNavEnv(gym.Env):
     def __setstate__(self, state: dict[str, Any]) -> None:
         name = state.pop("_world_name")
         self.__dict__.update(state)
-        self._worlds = OrderedDict()
-        self._obs_cache = OrderedDict()
+        self._new_caches()
         self._world = self._get_world(name) if name is not None else None
 
     @property

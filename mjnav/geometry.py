@@ -17,6 +17,19 @@ Cell = tuple[int, int]
 Wall = tuple[tuple[float, float], tuple[float, float], tuple[float, float]]
 
 
+# ----------------------------------------------------------------------------- the lattice
+
+
+def lattice_points(width: float, depth: float, spacing: float) -> np.ndarray:
+    """All points of the ``spacing`` lattice strictly inside a ``width`` x ``depth`` room's
+    bounding box (origin at its corner), as (N, 2): the candidates for start poses and for the
+    navmesh, whoever needs them (the planner's findability check and the simulator)."""
+    xs = np.arange(1, math.floor(width / spacing - 1e-9) + 1) * spacing
+    ys = np.arange(1, math.floor(depth / spacing - 1e-9) + 1) * spacing
+    gx, gy = np.meshgrid(xs, ys, indexing="ij")
+    return np.stack([gx.ravel(), gy.ravel()], axis=1)
+
+
 # ----------------------------------------------------------------------------- distances
 
 
@@ -201,3 +214,24 @@ def camera_xmat(yaw_deg: float, pitch_deg: float) -> np.ndarray:
     """MuJoCo's ``cam_xmat`` (9,) for a heading and horizon: the camera looks along -z, +y up."""
     fwd, right, up = camera_frame(yaw_deg, pitch_deg)
     return np.stack([right, up, -fwd], axis=1).ravel()
+
+
+def spheres_in_view(
+    centres: np.ndarray, radii: np.ndarray, eye: np.ndarray, xmat: np.ndarray, tan_half: float
+) -> np.ndarray:
+    """Which spheres meet a square pinhole's view frustum (the near side: in front of the eye).
+
+    Args:
+        centres: (N, 3) sphere centres; ``radii`` (N,) their radii (0: always in view, e.g.
+            planes, which ``geom_rbound`` gives 0).
+        eye: the camera position; ``xmat`` its 3x3 frame, columns right, up, backward (MuJoCo).
+        tan_half: tan of half the field of view (both axes).
+    """
+    right, up, fwd = xmat[:, 0], xmat[:, 1], -xmat[:, 2]
+    rel = centres - eye
+    z, xr, xu = rel @ fwd, np.abs(rel @ right), np.abs(rel @ up)
+    t, r = tan_half, radii
+    # A side plane |x| = t z; a centre's distance to it is (|x| - t z) / sqrt(1 + t^2).
+    slack = r * math.sqrt(1.0 + t * t)
+    inside = (z > -r) & (xr <= t * z + slack) & (xu <= t * z + slack)
+    return inside | (r <= 0)

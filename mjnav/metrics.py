@@ -95,11 +95,11 @@ def format_table(rows: Mapping[str, Mapping[str, Any]], *, title: str | None = N
     lines += [head, "-" * len(head)]
     for name, r in rows.items():
         lines.append(
-            f"{name:<22} {_f(r['success']):>8} {_f(r['spl']):>8} | {_f(r['success_l5']):>14} "
-            f"{_f(r['spl_l5']):>10} | {_f(r['dts'], 3):>6} {r['episodes']:>6}"
+            f"{name:<22} {_num(r['success']):>8} {_num(r['spl']):>8} | {_num(r['success_l5']):>14} "
+            f"{_num(r['spl_l5']):>10} | {_num(r['dts'], 3):>6} {r['episodes']:>6}"
         )
     return "\n".join(lines)
 
 
-def _f(v: float, digits: int = 4) -> str:
+def _num(v: float, digits: int = 4) -> str:
     return "-" if v is None or (isinstance(v, float) and math.isnan(v)) else f"{v:.{digits}f}"

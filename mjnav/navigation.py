@@ -15,11 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from mjnav import geometry
-from mjnav._cache import SceneCache
+from mjnav._cache import LRU
 from mjnav.rules import (
     AGENT_RADIUS,
-    GRID,
     PITCH_LEVELS,
+    SQRT_HALF,
     STEP,
     VISIBILITY_DISTANCE,
     YAW_STEP,
@@ -30,8 +30,6 @@ from mjnav.rules import (
 )
 from mjnav.sim import Simulator
 
-#: Half a cell's diagonal is resolution * _S (the slack of the relaxed grid).
-_S = math.sqrt(0.5)
 #: The actions A* expands (looks commute with them and are added at the goal).
 _MOVES = (Action.MOVE_AHEAD, Action.ROTATE_LEFT, Action.ROTATE_RIGHT)
 
@@ -63,7 +61,9 @@ class _SceneGrid:
         # Strict: the disc fits at the cell centre. Relaxed: the disc fits somewhere in the cell,
         # so every free continuous position lies in a relaxed-free cell (admissible heuristic).
         free_strict = (inside & (clearance >= AGENT_RADIUS)).reshape(nx, ny)
-        free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * _S)).reshape(nx, ny)
+        free_relaxed = (inside & (clearance >= AGENT_RADIUS - resolution * SQRT_HALF)).reshape(
+            nx, ny
+        )
         return cls(nx, ny, *_frozen(cells, free_strict, free_relaxed))
 
 
@@ -74,8 +74,10 @@ def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
     return arrays
 
 
+#: Cell size of the geodesic grid in metres (distance fields, A*'s heuristic, DTS).
+CELL = 0.1
 #: Scene grids per (scene recipe, resolution), shared by the navmeshes of this process.
-_GRIDS: SceneCache[_SceneGrid] = SceneCache(128)
+_GRIDS: LRU[tuple, _SceneGrid] = LRU(128)
 
 
 class NavMesh:
@@ -83,20 +85,19 @@ class NavMesh:
 
     Args:
         sim: The scene's simulator.
-        resolution: Cell size of the geodesic grid in metres.
     """
 
-    def __init__(self, sim: Simulator, *, resolution: float = 0.1):
+    def __init__(self, sim: Simulator):
         self.sim = sim
-        self.res = resolution
+        self.res = resolution = CELL
         # Pose-keyed memos: they grow with the episodes, so they live and die with this navmesh.
-        self._visible_cache: dict[tuple, bool] = {}
-        self._move_cache: dict[tuple, bool] = {}
-        self._geodesic_cache: dict[tuple, float] = {}
+        self._visible_cache: LRU[tuple, bool] = LRU(200_000)
+        self._move_cache: LRU[tuple, bool] = LRU(500_000)
+        self._geodesic_cache: LRU[tuple, float] = LRU(200_000)
         # What depends on the scene alone (grids, start lattice, fields: about 1 MB) is shared by
         # every navmesh of the same scene recipe in this process, so a scene met again is cheap.
         key = None if sim.scene.key is None else (sim.scene.key, resolution)
-        self._grid = grid = _GRIDS.get(key, lambda: _SceneGrid.of(sim, resolution))
+        self._grid = grid = _GRIDS.get_or_make(key, lambda: _SceneGrid.of(sim, resolution))
         self.nx, self.ny, self.cells = grid.nx, grid.ny, grid.cells
         self.free_strict, self.free_relaxed = grid.free_strict, grid.free_relaxed
         self._fields, self._points = grid.fields, grid.points
@@ -114,38 +115,31 @@ class NavMesh:
         pts = sim.grid_points()
         free = geometry.clearance(pts, sim.obstacles) >= AGENT_RADIUS
         free &= np.array([sim.scene.layout.inside(x, y) for x, y in pts])
-        keys = [(round(x / GRID), round(y / GRID)) for i, (x, y) in enumerate(pts) if free[i]]
+        keys = [(round(x / STEP), round(y / STEP)) for i, (x, y) in enumerate(pts) if free[i]]
 
         def connected(a: tuple[int, int], b: tuple[int, int]) -> bool:
-            return sim.path_free(a[0] * GRID, a[1] * GRID, b[0] * GRID, b[1] * GRID)
+            return sim.path_free(a[0] * STEP, a[1] * STEP, b[0] * STEP, b[1] * STEP)
 
         best = geometry.largest_component(keys, connected)
-        return np.array(best, dtype=float).reshape(-1, 2) * GRID
+        return np.array(best, dtype=float).reshape(-1, 2) * STEP
 
     # ------------------------------------------------------------------------- visibility
 
     def can_move(self, lp: LatticePose) -> bool:
         """Whether MOVE_AHEAD from `lp` succeeds (memoised per exact position and heading)."""
-        key = lp.key()[:-1]
-        ok = self._move_cache.get(key)
-        if ok is None:
+
+        def free() -> bool:
             nxt = lp.after(Action.MOVE_AHEAD)
-            ok = self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
-            if len(self._move_cache) > 500_000:
-                self._move_cache.clear()
-            self._move_cache[key] = ok
-        return ok
+            return self.sim.path_free(lp.x, lp.y, nxt.x, nxt.y)
+
+        return self._move_cache.get_or_make(lp.key()[:-1], free)
 
     def visible(self, lp: LatticePose, category: int) -> bool:
         """Whether an instance of `category` is visible from `lp` (memoised per exact pose)."""
-        key = (*lp.key(), category)
-        hit = self._visible_cache.get(key)
-        if hit is None:
-            hit = bool(self.sim.visible_instances(lp.pose(), category=category))
-            if len(self._visible_cache) > 200_000:
-                self._visible_cache.clear()
-            self._visible_cache[key] = hit
-        return hit
+        return self._visible_cache.get_or_make(
+            (*lp.key(), category),
+            lambda: bool(self.sim.visible_instances(lp.pose(), category=category)),
+        )
 
     def target_points(self, category: int) -> np.ndarray:
         """Probe points of every instance of `category`, as (N, 3)."""
@@ -217,7 +211,7 @@ class NavMesh:
             for p in pts:
                 dmin = np.minimum(dmin, np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1]))
             near = dmin.reshape(self.nx, self.ny)
-            goal_relaxed = self.free_relaxed & (near <= VISIBILITY_DISTANCE + self.res * _S)
+            goal_relaxed = self.free_relaxed & (near <= VISIBILITY_DISTANCE + self.res * SQRT_HALF)
             heur = geometry.grid_distances(
                 self.free_relaxed, goal_relaxed, self.res, cut_corners=True
             )
@@ -245,14 +239,9 @@ class NavMesh:
             return 0.0
         # The geodesic part depends on the position only (not on yaw or pitch): memoise it, since
         # the env asks at every step and most steps turn or look without moving.
-        key = (*lp.key()[:-2], category)
-        dist = self._geodesic_cache.get(key)
-        if dist is None:
-            dist = self._geodesic(lp, category)
-            if len(self._geodesic_cache) > 200_000:
-                self._geodesic_cache.clear()
-            self._geodesic_cache[key] = dist
-        return dist
+        return self._geodesic_cache.get_or_make(
+            (*lp.key()[:-2], category), lambda: self._geodesic(lp, category)
+        )
 
     def _geodesic(self, lp: LatticePose, category: int) -> float:
         """Geodesic metres from `lp`'s position to the success field of `category` (uncached)."""
@@ -290,7 +279,7 @@ class NavMesh:
 
         pitch_order = sorted(PITCH_LEVELS, key=lambda p: abs(p - start.pitch))
         root = start
-        key0 = (root.a, root.b, root.c, root.d, root.yaw)
+        key0 = (*root.offsets(), root.yaw)
         best_g = {key0: 0}
         parent: dict[tuple, tuple[tuple, int] | None] = {key0: None}
         counter = 0
@@ -316,7 +305,7 @@ class NavMesh:
                         break
             for action in _MOVES:
                 nxt = lp.after(action)
-                nkey = (nxt.a, nxt.b, nxt.c, nxt.d, nxt.yaw)
+                nkey = (*nxt.offsets(), nxt.yaw)
                 ng = g + 1
                 if ng >= best_g.get(nkey, math.inf):
                     continue

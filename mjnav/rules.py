@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 #: Length of one MOVE_AHEAD in metres, and the spacing of the start lattice.
 STEP = 0.25
-GRID = STEP
 #: Degrees of one ROTATE_LEFT / ROTATE_RIGHT.
 YAW_STEP = 45
 #: Degrees of one LOOK_UP / LOOK_DOWN, and the horizon's limits (AI2-THOR: down is positive).
@@ -26,6 +25,10 @@ AGENT_RADIUS = 0.2
 AGENT_HEIGHT = 1.8
 #: Height of the camera above the floor.
 EYE_HEIGHT = 1.5
+#: Vertical field of view of the egocentric camera in degrees (images are square, so the
+#: horizontal one is the same). Read at call time as ``rules.FOV_Y_DEG`` by the scene composer;
+#: the visibility rule and the viewer's frustum read the compiled model's ``cam_fovy``.
+FOV_Y_DEG = 90
 #: Horizontal distance within which a visible instance counts (AI2-THOR's visibilityDistance).
 VISIBILITY_DISTANCE = 1.5
 #: Default step limits per scene kind.
@@ -64,9 +67,10 @@ class Pose:
     pitch_deg: float
 
 
-_S = math.sqrt(0.5)
-#: Lattice increments (a, b, c, d) of one MOVE_AHEAD at heading index k (k * 45 degrees), where
-#: x = x0 + STEP * (a + b / sqrt(2)), y = y0 + STEP * (c + d / sqrt(2)).
+#: 1/sqrt(2): the share of a diagonal step along each axis.
+SQRT_HALF = math.sqrt(0.5)
+#: Lattice increments (x_steps, x_diagonals, y_steps, y_diagonals) of one MOVE_AHEAD at heading
+#: index k (k * 45 degrees); see ``LatticePose``.
 MOVES: tuple[tuple[int, int, int, int], ...] = (
     (1, 0, 0, 0),
     (0, 1, 0, 1),
@@ -93,12 +97,16 @@ class LatticePose:
 
     x0: float
     y0: float
-    a: int = 0
-    b: int = 0
-    c: int = 0
-    d: int = 0
+    x_steps: int = 0
+    """Axis-aligned steps along x: x = x0 + STEP * (x_steps + x_diagonals / sqrt(2))."""
+    x_diagonals: int = 0
+    y_steps: int = 0
+    """Axis-aligned steps along y: y = y0 + STEP * (y_steps + y_diagonals / sqrt(2))."""
+    y_diagonals: int = 0
     yaw: int = 0
+    """Heading in YAW_STEPs (0-7, counter-clockwise from +x)."""
     pitch: int = 0
+    """Horizon in PITCH_STEPs (-1 to 2, down positive)."""
 
     @classmethod
     def at(cls, x: float, y: float, yaw_deg: float, pitch_deg: float) -> LatticePose:
@@ -122,19 +130,24 @@ class LatticePose:
     @property
     def x(self) -> float:
         """World x in metres."""
-        return self.x0 + STEP * (self.a + self.b * _S)
+        return self.x0 + STEP * (self.x_steps + self.x_diagonals * SQRT_HALF)
 
     @property
     def y(self) -> float:
         """World y in metres."""
-        return self.y0 + STEP * (self.c + self.d * _S)
+        return self.y0 + STEP * (self.y_steps + self.y_diagonals * SQRT_HALF)
 
     def key(self) -> tuple:
         """A hashable key equal for equal poses, whatever the origin they were reached from."""
         ix, iy = self.x0 / STEP, self.y0 / STEP
         if ix.is_integer() and iy.is_integer():  # lattice origin: fold it into the integers
-            return (int(ix) + self.a, self.b, int(iy) + self.c, self.d, self.yaw, self.pitch)
-        return (self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, self.pitch)
+            xs, xd, ys, yd = self.offsets()
+            return (int(ix) + xs, xd, int(iy) + ys, yd, self.yaw, self.pitch)
+        return (self.x0, self.y0, *self.offsets(), self.yaw, self.pitch)
+
+    def offsets(self) -> tuple[int, int, int, int]:
+        """(x_steps, x_diagonals, y_steps, y_diagonals): the position relative to the origin."""
+        return (self.x_steps, self.x_diagonals, self.y_steps, self.y_diagonals)
 
     def pose(self) -> Pose:
         """The continuous pose (degrees)."""
@@ -142,7 +155,7 @@ class LatticePose:
 
     def with_pitch(self, pitch: int) -> LatticePose:
         """The same position and heading at horizon ``pitch`` (in PITCH_STEPs)."""
-        return LatticePose(self.x0, self.y0, self.a, self.b, self.c, self.d, self.yaw, pitch)
+        return LatticePose(self.x0, self.y0, *self.offsets(), self.yaw, pitch)
 
     def after(self, action: Action | int) -> LatticePose:
         """The pose after `action`, were nothing in the way (the one transition of the rules).
@@ -151,28 +164,11 @@ class LatticePose:
         ``NavMesh.can_move``); a look past [-30, 60] degrees and DONE leave the pose unchanged.
         """
         if action == Action.MOVE_AHEAD:
-            da, db, dc, dd = MOVES[self.yaw]
-            return LatticePose(
-                self.x0,
-                self.y0,
-                self.a + da,
-                self.b + db,
-                self.c + dc,
-                self.d + dd,
-                self.yaw,
-                self.pitch,
-            )
+            moved = (a + b for a, b in zip(self.offsets(), MOVES[self.yaw], strict=True))
+            return LatticePose(self.x0, self.y0, *moved, self.yaw, self.pitch)
         if action in _TURNS:
-            return LatticePose(
-                self.x0,
-                self.y0,
-                self.a,
-                self.b,
-                self.c,
-                self.d,
-                (self.yaw + _TURNS[action]) % 8,
-                self.pitch,
-            )
+            yaw = (self.yaw + _TURNS[action]) % 8
+            return LatticePose(self.x0, self.y0, *self.offsets(), yaw, self.pitch)
         if action in _LOOKS:
             pitch = self.pitch + _LOOKS[action]
             return self.with_pitch(pitch) if pitch in PITCH_LEVELS else self

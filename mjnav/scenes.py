@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from mjnav import rules
 from mjnav._dm import mjcf
 from mjnav.geometry import wall_boxes
 from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
@@ -216,7 +217,9 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
 
 def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
     w, d = layout.size
-    root.worldbody.add("camera", name=EGO_CAMERA, pos=[w / 2, d / 2, EYE_HEIGHT], fovy=90)
+    root.worldbody.add(
+        "camera", name=EGO_CAMERA, pos=[w / 2, d / 2, EYE_HEIGHT], fovy=rules.FOV_Y_DEG
+    )
     extent = max(w, d) + 0.6
     root.worldbody.add(
         "camera",
@@ -254,26 +257,29 @@ def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
     )
 
 
-def _settings(root: mjcf.RootElement, render_size: int) -> None:
+#: The offscreen buffer a composed scene asks for (a simulator enlarges it for larger images).
+OFFSCREEN_SIZE = 1024
+
+
+def _settings(root: mjcf.RootElement) -> None:
     root.option.flag.contact = "disable"
     root.option.flag.gravity = "disable"
     q = root.visual.quality
     # No shadows, no MSAA, coarse tessellation: each costs up to several x on a CPU rasteriser
-    # (docs/spec.md §1). Stacks 2 instead of 6 make a 64 px frame of kitchen_01 ~30% cheaper (its 41
-    # cylinders were half the frame) and change 0.03% of its pixels (docs/performance.md).
+    # (docs/spec.md §1); two stacks per cylinder instead of six (docs/performance.md has the cost).
     q.shadowsize, q.offsamples, q.numslices, q.numstacks, q.numquads = 0, 0, 12, 2, 1
     g = root.visual.get_children("global")
-    g.offwidth, g.offheight = render_size, render_size
+    g.offwidth, g.offheight = OFFSCREEN_SIZE, OFFSCREEN_SIZE
     hl = root.visual.headlight
     hl.ambient, hl.diffuse, hl.specular = [0.35] * 3, [0.35] * 3, [0.05] * 3
     root.visual.map.znear = 0.01
 
 
-def _compose(layout: Layout, render_size: int = 1024) -> mjcf.RootElement:
+def _compose(layout: Layout) -> mjcf.RootElement:
     """The MJCF of a planned layout: settings, structure, cameras and one attachment per
     placement."""
     root = mjcf.RootElement(model=layout.name)
-    _settings(root, render_size)
+    _settings(root)
     _structure(root, layout)
     _cameras(root, layout)
     for p in layout.placements:

@@ -9,19 +9,30 @@ visibility is one batch of ``mj_multiRay`` calls from the camera. The camera pos
 from __future__ import annotations
 
 import atexit
-import copy
 import math
-import os
 import weakref
 
 import mujoco
 import numpy as np
 
-from mjnav._cache import SceneCache
-from mjnav._dm import GL_HELP, _render, engine, mjcf, wrapper
+from mjnav._dm import engine, wrapper
+from mjnav._gl import (
+    RenderingUnavailableError,  # noqa: F401 - raised by render(); importable from here
+    compiled_physics,
+    make_current,
+    new_camera,
+    really_current,
+    segid_table,
+)
 from mjnav.catalog import CATEGORY_INDEX
-from mjnav.geometry import camera_frame, camera_xmat, segment_box_distance
-from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, GRID, VISIBILITY_DISTANCE, Pose
+from mjnav.geometry import (
+    camera_frame,
+    camera_xmat,
+    lattice_points,
+    segment_box_distance,
+    spheres_in_view,
+)
+from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, STEP, VISIBILITY_DISTANCE, Pose
 from mjnav.scenes import (
     AGENT_BODY,
     EGO_CAMERA,
@@ -38,21 +49,6 @@ GROUP_CULLED = 5
 #: The geom groups the egocentric camera draws.
 _EGO_GROUPS = (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
 
-_FORK_HELP = (
-    "this process was forked from a parent that had already rendered with OpenGL; EGL contexts "
-    "do not survive fork() (the child would hang). Start workers with 'spawn' or 'forkserver', "
-    "e.g. gymnasium.make_vec(..., vectorization_mode='async', "
-    "vector_kwargs={'context': 'forkserver'}), or create the vector env before rendering."
-)
-#: Process that made this module's first GL context (inherited by fork(), so a child can tell).
-_GL_PID: int | None = None
-#: The process's one OpenGL context, shared by every simulator. A new EGL context costs about
-#: 200 ms on llvmpipe at its first frame (its shaders are compiled again); with one context a
-#: scene's first frame costs only its ``MjrContext`` (about 20 ms).
-_SHARED_GL: _render.Renderer | None = None
-#: Compiled models per scene recipe (``Scene.key``), so that a scene met again in this process
-#: skips composing and compiling its MJCF (about 200 ms); about 0.1 MB each.
-_MODELS: SceneCache[mujoco.MjModel] = SceneCache(256)
 #: Every simulator not yet closed: closed at interpreter exit, before the modules and
 #: dm_control's GL contexts are torn down (a script that never calls ``env.close()`` would
 #: otherwise see ``Exception ignored in Simulator.__del__`` once per compiled scene).
@@ -69,67 +65,6 @@ def _close_live_simulators() -> None:
             pass
 
 
-def _compile(scene: Scene) -> mujoco.MjModel:
-    physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
-    model = copy.copy(physics.model.ptr)
-    physics.free()
-    return model
-
-
-def _compiled_physics(scene: Scene) -> engine.Physics:
-    """A fresh Physics of `scene`, compiled once per recipe and process, then copied."""
-    model = _MODELS.get(scene.key, lambda: _compile(scene))
-    return engine.Physics.from_model(wrapper.MjModel(copy.copy(model)))
-
-
-def _contexts_for(physics: engine.Physics) -> engine.Contexts:
-    """dm_control's rendering contexts for `physics`, on the process's shared GL context.
-
-    dm_control would make a new GL context per Physics. If the shared one has become unusable
-    (e.g. a ``mujoco.Renderer`` elsewhere in the process terminated the EGL display when it
-    closed), a new shared context is made once and the scene tried again.
-    """
-    global _SHARED_GL
-
-    def make() -> engine.Contexts:
-        gl = _shared_gl()
-        _really_current(gl)  # the scene's buffers and textures must be made on the shared one
-        return engine.Contexts(gl=gl, mujoco=wrapper.MjrContext(physics.model, gl))
-
-    try:
-        return make()
-    except Exception:
-        _SHARED_GL = None  # left to dm_control's own clean-up at exit
-        return make()
-
-
-def _really_current(gl: _render.Renderer) -> None:
-    """Make `gl` current on its thread for real, from outside a draw (see ``_make_current``)."""
-    with gl.make_current() as ctx:
-        ctx.call(_make_current, gl)
-
-
-def _make_current(gl: _render.Renderer) -> None:
-    """Make `gl` current on this thread for real. dm_control skips ``eglMakeCurrent`` when it
-    believes its context is already current, but another GL user in the process (a
-    ``mujoco.Renderer``, a viewer) may have made its own current since; drawing would then go to
-    that context's framebuffers. Re-making the current context current is cheap."""
-    gl._platform_make_current()
-
-
-def _shared_gl() -> _render.Renderer:
-    """The process's shared GL context (made on first use; dm_control frees it at exit)."""
-    global _SHARED_GL
-    if _SHARED_GL is None or _SHARED_GL.terminated:
-        _SHARED_GL = _render.Renderer(max_width=64, max_height=64)  # renders go to FBOs
-        _SHARED_GL.increment_refcount()  # held by this module: closing a scene never frees it
-    return _SHARED_GL
-
-
-class RenderingUnavailableError(RuntimeError):
-    """No OpenGL context could be made for offscreen rendering."""
-
-
 class Simulator:
     """A compiled scene with an egocentric camera.
 
@@ -141,7 +76,7 @@ class Simulator:
     def __init__(self, scene: Scene, *, size: int = 224):
         self.scene = scene
         self.size = size
-        self.physics = _compiled_physics(scene)
+        self.physics = compiled_physics(scene)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
         # The offscreen buffer must hold the largest image asked for (GL contexts are made later).
         vis = self.model.vis.global_
@@ -149,6 +84,9 @@ class Simulator:
         mujoco.mj_kinematics(self.model, self.data)
         m = self.model
         self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
+        #: tan of half the ego camera's field of view, as compiled (square image: both axes);
+        #: rounded so that 90 degrees gives exactly 1.
+        self.fov_tan = round(math.tan(math.radians(float(m.cam_fovy[self._ego_id])) / 2), 12)
         self._map_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, MAP_CAMERA)
         self._agent_mocap = int(
             m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, AGENT_BODY)]
@@ -240,12 +178,8 @@ class Simulator:
         return bool(d.min() >= r)
 
     def grid_points(self) -> np.ndarray:
-        """All 0.25 m lattice points strictly inside the room's bounding box, as (N, 2)."""
-        w, d = self.scene.layout.size
-        xs = np.arange(1, math.floor(w / GRID - 1e-9) + 1) * GRID
-        ys = np.arange(1, math.floor(d / GRID - 1e-9) + 1) * GRID
-        gx, gy = np.meshgrid(xs, ys, indexing="ij")
-        return np.stack([gx.ravel(), gy.ravel()], axis=1)
+        """All lattice points strictly inside the room's bounding box, as (N, 2)."""
+        return lattice_points(*self.scene.layout.size, STEP)
 
     # ------------------------------------------------------------------------- visibility
 
@@ -257,14 +191,13 @@ class Simulator:
         pose: Pose,
         *,
         category: int | None = None,
-        max_distance: float | None = VISIBILITY_DISTANCE,
         in_frustum: bool = True,
     ) -> list[int]:
         """Instances visible from `pose` (docs/spec.md §4).
 
         An instance is visible when one of its probe points is inside the camera frustum (skipped
-        when ``in_frustum`` is False), within ``max_distance`` horizontally of the agent's axis (no
-        limit for None), and the ray from the camera towards that point hits the instance first.
+        when ``in_frustum`` is False), within ``VISIBILITY_DISTANCE`` horizontally of the agent's
+        axis, and the ray from the camera towards that point hits the instance first.
         """
         eye = self.eye(pose.x, pose.y)
         fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
@@ -273,13 +206,11 @@ class Simulator:
             if category is not None and self.instance_category[inst] != category:
                 continue
             v = pts - eye
-            mask = np.ones(len(pts), dtype=bool)
-            if max_distance is not None:
-                mask &= np.hypot(v[:, 0], v[:, 1]) <= max_distance
+            mask = np.hypot(v[:, 0], v[:, 1]) <= VISIBILITY_DISTANCE
             if in_frustum:
                 z = v @ fwd
-                tan = 1.0  # tan(45 deg): vertical FOV 90 deg, square image
-                mask &= (z > 1e-6) & (np.abs(v @ right) <= tan * z) & (np.abs(v @ up) <= tan * z)
+                t = self.fov_tan
+                mask &= (z > 1e-6) & (np.abs(v @ right) <= t * z) & (np.abs(v @ up) <= t * z)
             if mask.any() and self._rays_hit(eye, v[mask], inst):
                 found.append(inst)
         return found
@@ -319,18 +250,8 @@ class Simulator:
         key = (which, size)
         cam = self._cameras.get(key)
         if cam is None:
-            global _GL_PID
-            if _GL_PID is not None and os.getpid() != _GL_PID:
-                raise RenderingUnavailableError(_FORK_HELP)
             cam_id = self._ego_id if which == "ego" else self._map_id
-            try:
-                if self.physics._contexts is None:
-                    self.physics._contexts = _contexts_for(self.physics)
-                cam = engine.Camera(self.physics, size, size, camera_id=cam_id)
-            except Exception as err:  # dm_control raises several types when EGL is missing
-                raise RenderingUnavailableError(f"{GL_HELP} (cause: {err!r})") from err
-            _GL_PID = os.getpid()
-            self._cameras[key] = cam
+            cam = self._cameras[key] = new_camera(self.physics, size, cam_id)
         return cam
 
     def set_pose(self, pose: Pose) -> None:
@@ -376,7 +297,7 @@ class Simulator:
                 np.float32
             )
         if segmentation:
-            table = self._segid_instance(cam, np.flatnonzero(drawn))
+            table = segid_table(cam.scene.ptr, np.flatnonzero(drawn), self.geom_instance)
             seg = self._seg_buffer[::-1]
             if len(table) <= 256:  # every colour fits the red channel: no 24-bit decode
                 out["instance"] = table[seg[..., 0]]
@@ -393,16 +314,9 @@ class Simulator:
         it is 0 for planes (infinite), which are therefore never culled.
         """
         cam = self._ego_id
-        xmat = self.data.cam_xmat[cam].reshape(3, 3)  # columns: right, up, backward
-        right, up, fwd = xmat[:, 0], xmat[:, 1], -xmat[:, 2]
-        rel = self._geom_centre - self.data.cam_xpos[cam]
-        z, xr, xu = rel @ fwd, np.abs(rel @ right), np.abs(rel @ up)
-        r = self._geom_radius
-        t = math.tan(math.radians(self.model.cam_fovy[cam]) / 2)  # square image: both axes
-        # A side plane |x| = t z; a centre's distance to it is (|x| - t z) / sqrt(1 + t^2).
-        slack = r * math.sqrt(1.0 + t * t)
-        inside = (z > -r) & (xr <= t * z + slack) & (xu <= t * z + slack)
-        return inside | (r <= 0)
+        xmat = self.data.cam_xmat[cam].reshape(3, 3)
+        eye = self.data.cam_xpos[cam]
+        return spheres_in_view(self._geom_centre, self._geom_radius, eye, xmat, self.fov_tan)
 
     def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
         """The GL passes of ``render`` (runs on dm_control's GL thread)."""
@@ -425,28 +339,6 @@ class Simulator:
             finally:
                 for f, v in zip(flags, before, strict=True):
                     scn.flags[f] = v
-
-    def _segid_instance(self, cam: engine.Camera, drawn: np.ndarray) -> np.ndarray:
-        """Table from a segmentation colour (segid + 1; 0 is background) to a target-instance id.
-
-        ``mjv_updateScene`` lists the drawn model geoms first, in model order (segid = index),
-        then any decoration; `drawn` holds those geom ids. The first and last entries are
-        checked against the scene, and the scene read geom by geom if they ever disagree.
-        """
-        scn = cam.scene.ptr
-        n = len(drawn)
-        table = np.full(scn.ngeom + 1, -1, dtype=np.int32)
-        geoms = scn.geoms
-        if n == 0:
-            return table
-        if n <= scn.ngeom and geoms[0].objid == drawn[0] and geoms[n - 1].objid == drawn[-1]:
-            table[1 : n + 1] = self.geom_instance[drawn]
-            return table
-        geom = int(mujoco.mjtObj.mjOBJ_GEOM)  # pragma: no cover - the order above always holds
-        for g in geoms[: scn.ngeom]:
-            if g.segid != -1 and g.objtype == geom:
-                table[g.segid + 1] = self.geom_instance[g.objid]
-        return table
 
     def render_map(self, pose: Pose | None = None, size: int = 512) -> np.ndarray:
         """Top-down orthographic view of the room with the agent marker at `pose`."""
@@ -471,7 +363,7 @@ class Simulator:
         offscreen framebuffer (every scene's MjrContext has its own on the one shared context,
         whichever scene drew last)."""
         ctx = self.physics.contexts
-        _make_current(ctx.gl)
+        make_current(ctx.gl)
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN, ctx.mujoco.ptr)
 
     def map_pixel(self, x: float, y: float, size: int = 512) -> tuple[float, float]:
@@ -492,7 +384,7 @@ class Simulator:
                 # Free this scene's MjrContext only (on the shared context, whatever another GL
                 # user made current); the shared GL context stays for the other scenes.
                 if not contexts.gl.terminated:
-                    _really_current(contexts.gl)
+                    really_current(contexts.gl)
                 contexts.mujoco.free()
                 self.physics._contexts = None
             self.physics.free()

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 import rrd_helpers
-from conftest import import_or_fail, in_ci
+from ci import import_or_fail, in_ci
 
 
 def test_import_or_fail_fails_for_a_missing_module_and_returns_a_present_one():

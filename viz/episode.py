@@ -7,8 +7,9 @@ reset observation):
 * ``world/room/{floor,walls,furniture,objects,instances,targets}`` - the room as boxes, logged at
   each episode's first tick; ``targets`` are the episode's target instances, labelled.
 * ``world/agent`` - the agent's floor pose (Transform3D); ``world/agent/camera`` - the eye
-  (Transform3D + a static Pinhole, 90 deg vertical FOV), with ``rgb``, ``depth``, ``segmentation``
-  (class id = category + 1, 0 = none) and ``detections`` (Boxes2D) below it.
+  (Transform3D + a static Pinhole with the compiled camera's field of view), with ``rgb``,
+  ``depth``, ``segmentation`` (class id = category + 1, 0 = none) and ``detections`` (Boxes2D)
+  below it.
 * ``world/trajectory`` - the path so far (LineStrips3D).
 * ``map/image`` (top-down render, per episode), ``map/path``, ``map/agent``, ``map/heading``.
 * ``metrics/{reward,return,success,last_action_success,distance_to_success,action}`` (Scalars),
@@ -31,8 +32,6 @@ from mjnav.rules import EYE_HEIGHT, Action
 from viz.rrd import RrdWriter
 from viz.scene import annotation_context, encode_image, render_map, room_geometry, world_of
 
-#: Vertical field of view of the egocentric camera (docs/spec.md §3).
-FOV_Y_DEG = 90.0
 #: Height of the logged trajectory above the floor, so it is not hidden in the floor box.
 PATH_Z = 0.03
 
@@ -78,7 +77,8 @@ class EpisodeLogger:
         #: Committed episodes and ticks (observations) so far.
         self.episodes = 0
         self.steps = 0
-        self._setup_size: int | None = None
+        #: (image size, tan of half the field of view) of the logged camera intrinsics.
+        self._setup: tuple[int, float] | None = None
         self._active = False
         self._extra: dict[str, int] = {}
 
@@ -103,8 +103,8 @@ class EpisodeLogger:
         w = self.writer
         world = world_of(env)
         size = int(env.unwrapped.config.render_size)
-        if self._setup_size != size:
-            self._log_setup(size)
+        if self._setup != (size, world.sim.fov_tan):
+            self._log_setup(size, world.sim.fov_tan)
         self._extra = {k: int(v) for k, v in times.items()}
         self._tick = 0
         self._return = 0.0
@@ -167,12 +167,13 @@ class EpisodeLogger:
 
     # ------------------------------------------------------------------------- internals
 
-    def _log_setup(self, size: int) -> None:
-        """Static data shared by all episodes: axes, class names, camera intrinsics, agent body."""
+    def _log_setup(self, size: int, fov_tan: float) -> None:
+        """Static data shared by all episodes: axes, class names, camera intrinsics (the compiled
+        camera's field of view: ``fov_tan`` is the tangent of its half), agent body."""
         w = self.writer
         w.log("world", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True, now=True)
         w.log("/", annotation_context(), static=True, now=True)
-        focal = size / 2 / math.tan(math.radians(FOV_Y_DEG) / 2)
+        focal = size / 2 / fov_tan
         w.log(
             "world/agent/camera",
             rr.Pinhole(
@@ -197,7 +198,7 @@ class EpisodeLogger:
             static=True,
             now=True,
         )
-        self._setup_size = size
+        self._setup = (size, fov_tan)
 
     def _log_tick(
         self, obs: dict[str, Any], info: dict[str, Any], *, action: Any, reward: float
@@ -261,7 +262,8 @@ class EpisodeLogger:
         w.log("metrics/return", rr.Scalars(self._return))
         w.log("metrics/success", rr.Scalars(float(info["success"])))
         w.log("metrics/last_action_success", rr.Scalars(float(ok)))
-        w.log("metrics/distance_to_success", rr.Scalars(float(info["distance_to_success"])))
+        if "distance_to_success" in info:  # absent mid-episode with distance_every_step=False
+            w.log("metrics/distance_to_success", rr.Scalars(float(info["distance_to_success"])))
         if action is not None:
             name = Action(int(action)).name
             w.log("metrics/action", rr.Scalars(float(int(action))))
@@ -276,7 +278,10 @@ class EpisodeLogger:
             )
 
     def _detections(self, rows: np.ndarray, obs: dict[str, Any]) -> rr.Boxes2D:
-        size = np.asarray(obs["rgb"]).shape[1] if "rgb" in obs else self._setup_size or 1
+        if "rgb" in obs:
+            size = np.asarray(obs["rgb"]).shape[1]
+        else:
+            size = self._setup[0] if self._setup else 1
         hit = np.flatnonzero(rows[:, 0] > 0)
         mins = rows[hit, 1:3] * size
         sizes = (rows[hit, 3:5] - rows[hit, 1:3]) * size

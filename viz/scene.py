@@ -42,14 +42,8 @@ def annotation_context() -> rr.AnnotationContext:
 
 
 def world_of(env: Any) -> Any:
-    """The env's current compiled world (scene + simulator).
-
-    Uses the public ``env.unwrapped.world`` when the env offers it, else the private ``_world``.
-    """
-    base = env.unwrapped
-    world = getattr(base, "world", None)
-    if world is None:
-        world = getattr(base, "_world", None)
+    """The env's current compiled world (scene + simulator): ``env.unwrapped.world``."""
+    world = getattr(env.unwrapped, "world", None)
     if world is None:
         raise RuntimeError("the env has no current world: call reset() first")
     return world

@@ -41,7 +41,32 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
         path = contact_sheet(name, out / "scenes" / f"{name}.png")
         report.append(f"- scene {name}: {path}")
         print(f"      {path}")
+    rows, lines = _reference_agents(episodes)
+    report += lines
+    has_viz = importlib.util.find_spec("rerun") is not None and importlib.util.find_spec("viz")
+    report += _recordings(out) if has_viz else []
+    if not has_viz:
+        print("[3/5] skipped Rerun recordings (pip install 'mjnav[viz]')")
+    has_agent = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("agents")
+    if train_minutes > 0 and has_agent:
+        report += _quick_training(out, train_minutes, bool(has_viz))
+    elif train_minutes <= 0:
+        print("[4/5] skipped training (--train-minutes 0)")
+    else:
+        print("[4/5] skipped training (pip install 'mjnav[agent]')")
+    if has_agent:
+        report += _shipped_agent(out, bool(has_viz))
+    else:
+        print("[5/5] skipped the shipped agent (pip install 'mjnav[agent]')")
+    report += ["", f"Took {time.perf_counter() - t0:.0f} s."]
+    (out / "summary.md").write_text("\n".join(report) + "\n")
+    (out / "reference.json").write_text(json.dumps(rows, indent=1))
+    print(f"summary: {out / 'summary.md'}")
+    return 0
 
+
+def _reference_agents(episodes: int) -> tuple[dict[str, Any], list[str]]:
+    """Step 2: the oracle and random rows on the first val episodes, and their table."""
     print(f"[2/5] oracle and random agents on {episodes} val episodes")
     eps = spread(load("val"), episodes)
     env = gym.make(ENV_ID, scenes="val", observations=("rgb", "target"), render_size=96)
@@ -54,74 +79,56 @@ def run_demo(out: Path, *, episodes: int = 20, train_minutes: float = 5.0) -> in
     env.close()
     table = format_table(rows, title=f"val, {len(eps)} episodes")
     print(table)
-    report += ["", "```", table, "```"]
+    return rows, ["", "```", table, "```"]
 
-    has_viz = importlib.util.find_spec("rerun") is not None and importlib.util.find_spec("viz")
+
+def _recordings(out: Path) -> list[str]:
+    """Step 3: two oracle and two random episodes recorded to Rerun."""
+    from mjnav.commands.record import record
+
+    print(
+        f"[3/5] recording 2 oracle and 2 random episodes (optimal length >= {MIN_OPTIMAL}) to Rerun"
+    )
+    rrd = out / "random.rrd"
+    common: dict[str, Any] = {
+        "scenes": "val",
+        "episodes": 2,
+        "size": 128,
+        "quiet": True,
+        "min_optimal": MIN_OPTIMAL,
+    }
+    print(record(out / "episodes.rrd", agent="oracle", **common), file=sys.stderr)
+    print(record(rrd, agent="random", seed=1, **common), file=sys.stderr)
+    print(f"      open with: rerun {out / 'episodes.rrd'}   (random agent: rerun {rrd})")
+    return ["", f"Recordings: `rerun {out / 'episodes.rrd'}` (oracle), `rerun {rrd}` (random)"]
+
+
+def _quick_training(out: Path, minutes: float, has_viz: bool) -> list[str]:
+    """Step 4: CResT's quick preset trained for ``minutes``, evaluated, and recorded."""
+    from agents.crest.train import quick_demo
+
+    print(f"[4/5] training CResT's quick preset for {minutes:g} min, then evaluating it")
+    ckpt = quick_demo(out / "crest_quick", minutes=minutes, quiet=True)
+    result = out / "crest_quick_eval.json"
+    _evaluate(ckpt, result)
+    lines = [
+        "",
+        f"CResT quick preset: checkpoint {ckpt}, greedy eval on its training scenes {result}",
+        f"learning curve: python -m agents.crest.tools.curves {out / 'crest_quick'}",
+    ]
     if has_viz:
-        print(
-            f"[3/5] recording 2 oracle and 2 random episodes (optimal length >= {MIN_OPTIMAL}) "
-            "to Rerun"
-        )
         from mjnav.commands.record import record
 
-        rrd = out / "random.rrd"
-        common: dict[str, Any] = {
-            "scenes": "val",
-            "episodes": 2,
-            "size": 128,
-            "quiet": True,
-            "min_optimal": MIN_OPTIMAL,
-        }
-        print(record(out / "episodes.rrd", agent="oracle", **common), file=sys.stderr)
-        print(record(rrd, agent="random", seed=1, **common), file=sys.stderr)
-        report += [
-            "",
-            f"Recordings: `rerun {out / 'episodes.rrd'}` (oracle), `rerun {rrd}` (random)",
-        ]
-        print(f"      open with: rerun {out / 'episodes.rrd'}   (random agent: rerun {rrd})")
-    else:
-        print("[3/5] skipped Rerun recordings (pip install 'mjnav[viz]')")
-
-    has_agent = importlib.util.find_spec("torch") is not None and importlib.util.find_spec("agents")
-    if train_minutes > 0 and has_agent:
-        print(f"[4/5] training CResT's quick preset for {train_minutes:g} min, then evaluating it")
-        from agents.crest.train import quick_demo
-
-        ckpt = quick_demo(out / "crest_quick", minutes=train_minutes, quiet=True)
-        result = out / "crest_quick_eval.json"
-        _evaluate(ckpt, result)
-        report += [
-            "",
-            f"CResT quick preset: checkpoint {ckpt}, greedy eval on its training scenes {result}",
-            f"learning curve: python -m agents.crest.tools.curves {out / 'crest_quick'}",
-        ]
-        if has_viz:
-            from mjnav.commands.record import record
-
-            rrd = out / "crest_quick.rrd"
-            done = record(rrd, scenes="bathroom_07", agent=f"checkpoint:{ckpt}", episodes=2,
-                          size=64, max_steps=50, min_optimal=MIN_OPTIMAL, quiet=True)  # fmt: skip
-            print(done, file=sys.stderr)
-            report.append(f"its episodes: rerun {rrd}")
-            print(f"      its episodes: rerun {rrd}")
-    elif train_minutes <= 0:
-        print("[4/5] skipped training (--train-minutes 0)")
-    else:
-        print("[4/5] skipped training (pip install 'mjnav[agent]')")
-
-    if has_agent:
-        report += _shipped_agent(out, bool(has_viz))
-    else:
-        print("[5/5] skipped the shipped agent (pip install 'mjnav[agent]')")
-
-    report += ["", f"Took {time.perf_counter() - t0:.0f} s."]
-    (out / "summary.md").write_text("\n".join(report) + "\n")
-    (out / "reference.json").write_text(json.dumps(rows, indent=1))
-    print(f"summary: {out / 'summary.md'}")
-    return 0
+        rrd = out / "crest_quick.rrd"
+        done = record(rrd, scenes="bathroom_07", agent=f"checkpoint:{ckpt}", episodes=2,
+                      size=64, max_steps=50, min_optimal=MIN_OPTIMAL, quiet=True)  # fmt: skip
+        print(done, file=sys.stderr)
+        lines.append(f"its episodes: rerun {rrd}")
+        print(f"      its episodes: rerun {rrd}")
+    return lines
 
 
-#: The agent shipped in the repository (issue 13; how it was made: its ``meta`` and
+#: The agent shipped in the repository (how it was made: its ``meta`` and
 #: docs/results.md); its test-list row is stored beside it (``mjnav eval ... --split test``).
 SHIPPED = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "crest.pt"
 SHIPPED_TEST = SHIPPED.with_name("crest_test.json")

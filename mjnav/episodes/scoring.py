@@ -81,7 +81,7 @@ def make_scoring_env(
         scenes=scenes,
         observations=tuple(observations),
         render_size=render_size,
-        max_episode_steps=max_steps,
+        step_limit=max_steps,
         compute_optimal_length=False,
         disable_env_checker=True,
     )
@@ -163,8 +163,6 @@ def evaluate_agent(
     """
     import importlib
 
-    from mjnav.episodes.registry import check_factory, make_agent
-
     if isinstance(agent, str) and agent.startswith("checkpoint:"):
         # A CResT checkpoint brings its own env (render size, perception): its evaluation does.
         crest = importlib.import_module("agents.crest.evaluate")
@@ -182,29 +180,40 @@ def evaluate_agent(
     eps = episode_list(split, episodes, train_scenes=scenes)
     env = make_scoring_env(observations, render_size, max_steps)
     try:
-        if isinstance(agent, str):
-            actor = make_agent(agent, env, seed=seed, kwargs=agent_kwargs)
-            name = name or agent
-        elif callable(getattr(agent, "act", None)) and not isinstance(agent, type):
-            if agent_kwargs:
-                raise ValueError("agent_kwargs is for a factory or a spec, not an agent object")
-            actor = agent
-        elif callable(agent):  # a factory, or a class taking the env
-            check_factory(agent, getattr(agent, "__name__", repr(agent)), env, agent_kwargs)
-            actor = agent(env, **(agent_kwargs or {}))
-            if not callable(getattr(actor, "act", None)):
-                raise ValueError(f"the agent factory returned a {type(actor).__name__} without act")
-        else:
-            raise ValueError(
-                "agent must have act(obs, info), be a factory or a spec, got "
-                f"{type(agent).__name__}"
-            )
+        actor = _actor(agent, env, seed, agent_kwargs)
+        name = name or (agent if isinstance(agent, str) else None)
         name = name or getattr(agent, "__name__", None) or type(actor).__name__
         return score(
             env, actor, eps, name=name, split=split, max_steps=max_steps, progress_bar=progress_bar
         )
     finally:
         env.close()
+
+
+def _actor(agent: Any, env: gym.Env, seed: int, agent_kwargs: dict[str, Any] | None) -> Any:
+    """What acts for ``evaluate_agent``'s ``agent``: a spec made, an object as it is, a factory
+    called with the env.
+
+    Raises:
+        ValueError: none of those, ``agent_kwargs`` for an object, a factory without ``act``.
+    """
+    from mjnav.episodes.registry import check_factory, make_agent
+
+    if isinstance(agent, str):
+        return make_agent(agent, env, seed=seed, kwargs=agent_kwargs)
+    if callable(getattr(agent, "act", None)) and not isinstance(agent, type):
+        if agent_kwargs:
+            raise ValueError("agent_kwargs is for a factory or a spec, not an agent object")
+        return agent
+    if callable(agent):  # a factory, or a class taking the env
+        check_factory(agent, getattr(agent, "__name__", repr(agent)), env, agent_kwargs)
+        actor = agent(env, **(agent_kwargs or {}))
+        if not callable(getattr(actor, "act", None)):
+            raise ValueError(f"the agent factory returned a {type(actor).__name__} without act")
+        return actor
+    raise ValueError(
+        f"agent must have act(obs, info), be a factory or a spec, got {type(agent).__name__}"
+    )
 
 
 def evaluate_reference(

@@ -1,7 +1,7 @@
 """The planner's own visibility check: a conservative 2.5D stand-in for the simulator's ray casts.
 
 Candidate layouts whose target instances it deems unfindable are rejected; the simulator's
-visibility is the ground truth (``tests/test_scenes.py`` checks every instance against it).
+visibility is the ground truth (``tests/mjnav/test_scenes.py`` checks every instance against it).
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 from mjnav import geometry
 from mjnav.catalog import PREFABS
 from mjnav.layout.types import WALL_HEIGHT, WALL_THICKNESS, Layout
-from mjnav.rules import EYE_HEIGHT, GRID
+from mjnav.rules import EYE_HEIGHT, STEP
 
 
 def _boxes(layout: Layout) -> np.ndarray:
@@ -39,21 +39,15 @@ def unfindable(layout: Layout, *, reach: float = 1.3, clearance: float = 0.26) -
         clearance: Free radius a lattice point needs (a little more than the agent's disc).
     """
     boxes = _boxes(layout)
-    w, d = layout.size
-    gx, gy = np.meshgrid(
-        np.arange(1, int(w / GRID) + 1) * GRID,
-        np.arange(1, int(d / GRID) + 1) * GRID,
-        indexing="ij",
-    )
-    pts = np.stack([gx.ravel(), gy.ravel()], axis=1)
+    pts = geometry.lattice_points(*layout.size, STEP)
     free = (geometry.clearance(pts, boxes[:, [0, 1, 3, 4]]) >= clearance) & np.array(
         [layout.inside(x, y) for x, y in pts]
     )
-    keys = {(round(x / GRID), round(y / GRID)) for (x, y), f in zip(pts, free, strict=True) if f}
+    keys = {(round(x / STEP), round(y / STEP)) for (x, y), f in zip(pts, free, strict=True) if f}
     best = geometry.largest_component(keys)
     if not best:
         return [p.name for p in layout.placements if p.category]
-    comp_pts = np.array(best, dtype=float) * GRID
+    comp_pts = np.array(best, dtype=float) * STEP
     eyes = np.concatenate([comp_pts, np.full((len(comp_pts), 1), EYE_HEIGHT)], axis=1)
     floor_idx = {p.name: i for i, p in enumerate(q for q in layout.placements if q.pos[2] == 0.0)}
     n_walls = len(layout.walls())

@@ -8,7 +8,9 @@ import numpy as np
 
 from mjnav.catalog import PREFABS
 from mjnav.layout.types import (
+    FLOORS,
     ROOM_SIZES,
+    WALLS,
     Layout,
     Placement,
     Rect,
@@ -374,29 +376,16 @@ class Planner:
         return None
 
     def build(self) -> Layout:
+        """The layout planned so far, with a floor and wall style drawn from the palettes."""
         r = self.rng
-        floors = [
-            ((0.55, 0.38, 0.22), (0.50, 0.34, 0.20), 8.0),  # oak boards
-            ((0.82, 0.80, 0.76), (0.70, 0.69, 0.66), 6.0),  # pale tiles
-            ((0.35, 0.25, 0.18), (0.30, 0.21, 0.15), 8.0),  # dark wood
-            ((0.62, 0.62, 0.60), (0.45, 0.45, 0.44), 5.0),  # grey stone
-            ((0.70, 0.58, 0.42), (0.64, 0.52, 0.37), 8.0),  # light wood
-        ]
-        walls = [
-            (0.90, 0.88, 0.82),
-            (0.80, 0.85, 0.88),
-            (0.88, 0.82, 0.74),
-            (0.78, 0.84, 0.76),
-            (0.93, 0.93, 0.93),
-        ]
-        f1, f2, tiles = floors[int(r.integers(len(floors)))]
+        f1, f2, tiles = FLOORS[int(r.integers(len(FLOORS)))]
         if self.kind == "bathroom":
             f1, f2, tiles = (0.85, 0.86, 0.88), (0.62, 0.66, 0.72), 4.0
         style = Style(
             floor_rgb=f1,
             floor_rgb2=f2,
             floor_tiles=tiles,
-            wall_rgb=walls[int(r.integers(len(walls)))],
+            wall_rgb=WALLS[int(r.integers(len(WALLS)))],
             ceiling_rgb=(0.95, 0.95, 0.94),
         )
         return Layout(

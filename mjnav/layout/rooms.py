@@ -26,14 +26,44 @@ def _optional(rng: np.random.Generator, kind: str) -> set[str]:
 def _kitchen(pl: Planner, want: set[str]) -> None:
     r = pl.rng
     pl.door(want)
-    # The counter run along the longest wall that can take it, starting in a corner.
-    order = sorted(range(len(pl.walls)), key=lambda i: -math.dist(pl.walls[i][0], pl.walls[i][1]))
     modules = ["counter", "sink", "counter", "stove", "counter"]
     if r.random() < 0.5:
         modules.insert(int(r.integers(0, len(modules) + 1)), "counter")
     if r.random() < 0.5:
         modules.reverse()
-    placed_run = False
+    placed_run = _counter_run(pl, want, modules)
+    if not placed_run and "Fridge" in want:
+        pl.try_wall("Fridge", category="Fridge", front_clear=0.7)
+    # A second short run of counters on another wall gives appliances room.
+    for _ in range(2):
+        pl.try_wall("counter", front_clear=0.7)
+    # Table with chairs in the middle.
+    table = pl.try_free("dining_table", margin=0.75)
+    if table is not None and "Chair" in want:
+        _chairs_around(pl, table, int(r.integers(2, 5)))
+    elif "Chair" in want:
+        pl.try_wall("Chair", category="Chair", front_clear=0.4)
+    if "GarbageCan" in want:
+        pl.try_corner("GarbageCan", category="GarbageCan") or pl.try_wall(
+            "GarbageCan", category="GarbageCan"
+        )
+    counters = ("counter",)
+    for cat in ("CoffeeMachine", "Toaster", "Microwave"):
+        if cat in want:
+            pl.on_surface(cat, category=cat, hosts=counters, scale=1.0, front_only=False)
+    for cat in ("Kettle", "Pot", "Pan"):
+        if cat in want:
+            pl.on_surface(cat, category=cat, hosts=counters)
+    for cat in ("Bowl", "Plate", "CellPhone"):
+        if cat in want:
+            pl.on_surface(cat, category=cat, hosts=("dining_table", "counter"))
+
+
+def _counter_run(pl: Planner, want: set[str], modules: list[str]) -> bool:
+    """The counter run (with the sink, the stove and maybe the fridge) along the longest wall
+    that can take it, starting in a corner; False if no wall can."""
+    r = pl.rng
+    order = sorted(range(len(pl.walls)), key=lambda i: -math.dist(pl.walls[i][0], pl.walls[i][1]))
     for seg in order:
         p0, p1, _ = pl.walls[seg]
         length = math.dist(p0, p1)
@@ -90,33 +120,8 @@ def _kitchen(pl: Planner, want: set[str]) -> None:
                 _occupy_all(pl, host)
             if m == "stove":
                 _stove_top(pl, host)
-        placed_run = True
-        break
-    if not placed_run and "Fridge" in want:
-        pl.try_wall("Fridge", category="Fridge", front_clear=0.7)
-    # A second short run of counters on another wall gives appliances room.
-    for _ in range(2):
-        pl.try_wall("counter", front_clear=0.7)
-    # Table with chairs in the middle.
-    table = pl.try_free("dining_table", margin=0.75)
-    if table is not None and "Chair" in want:
-        _chairs_around(pl, table, int(r.integers(2, 5)))
-    elif "Chair" in want:
-        pl.try_wall("Chair", category="Chair", front_clear=0.4)
-    if "GarbageCan" in want:
-        pl.try_corner("GarbageCan", category="GarbageCan") or pl.try_wall(
-            "GarbageCan", category="GarbageCan"
-        )
-    counters = ("counter",)
-    for cat in ("CoffeeMachine", "Toaster", "Microwave"):
-        if cat in want:
-            pl.on_surface(cat, category=cat, hosts=counters, scale=1.0, front_only=False)
-    for cat in ("Kettle", "Pot", "Pan"):
-        if cat in want:
-            pl.on_surface(cat, category=cat, hosts=counters)
-    for cat in ("Bowl", "Plate", "CellPhone"):
-        if cat in want:
-            pl.on_surface(cat, category=cat, hosts=("dining_table", "counter"))
+        return True
+    return False
 
 
 def _occupy_all(pl: Planner, host: Placement) -> None:

@@ -68,6 +68,24 @@ class Style:
     ceiling_rgb: tuple[float, float, float]
 
 
+#: Floor palettes: two colours and the tiles per metre of the checker.
+FLOORS = [
+    ((0.55, 0.38, 0.22), (0.50, 0.34, 0.20), 8.0),  # oak boards
+    ((0.82, 0.80, 0.76), (0.70, 0.69, 0.66), 6.0),  # pale tiles
+    ((0.35, 0.25, 0.18), (0.30, 0.21, 0.15), 8.0),  # dark wood
+    ((0.62, 0.62, 0.60), (0.45, 0.45, 0.44), 5.0),  # grey stone
+    ((0.70, 0.58, 0.42), (0.64, 0.52, 0.37), 8.0),  # light wood
+]
+#: Wall colours.
+WALLS = [
+    (0.90, 0.88, 0.82),
+    (0.80, 0.85, 0.88),
+    (0.88, 0.82, 0.74),
+    (0.78, 0.84, 0.76),
+    (0.93, 0.93, 0.93),
+]
+
+
 @dataclass(frozen=True, kw_only=True)
 class Layout:
     """A planned room: outline, walls, look and every placement."""

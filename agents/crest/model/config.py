@@ -30,6 +30,32 @@ def _unit_interval(name: str, value: float) -> None:
 
 
 @dataclass(frozen=True, kw_only=True)
+class TransformerSettings:
+    """What every Residual Transformer of a network shares (``CrestConfig.transformer``); the
+    fields mean what the ``CrestConfig`` fields of the same names do."""
+
+    d_model: int = 256
+    nhead: int = 8
+    dim_feedforward: int = 512
+    dropout: float = 0.1
+    num_layers: int = 6
+    connections: tuple[str, ...] = CONNECTION_NAMES
+    decoder_query: str = "tgt"
+
+    def __post_init__(self) -> None:
+        conns = tuple(self.connections)
+        bad = [c for c in conns if c not in CONNECTION_NAMES]
+        if bad:
+            raise ValueError(f"connections must be from {list(CONNECTION_NAMES)}, got {bad}")
+        object.__setattr__(self, "connections", conns)
+        _choice("decoder_query", self.decoder_query, DECODER_QUERIES)
+
+
+#: The paper's transformer settings (Sec. 4.1, VTNet).
+PAPER_TRANSFORMER = TransformerSettings()
+
+
+@dataclass(frozen=True, kw_only=True)
 class CrestConfig:
     """Hyper-parameters of the CResT agent and its baselines.
 
@@ -101,15 +127,9 @@ class CrestConfig:
     """Where the Random Mask acts: ``tokens`` (the d-wide global and local tokens entering the
     transformers) or ``features`` (the CNN map and the raw detection rows, before embedding)."""
 
-    mask_rescale: bool = False
-    """Divide kept elements by ``1 - threshold`` (inverted-dropout scaling). Eq. 1 does not; off."""
-
     state_mlp: tuple[int, ...] = (128, 64)
     """Per-token MLP after the visual network (VTNet 256-128-64, ReLU); its output is flattened
     into the state representation. Empty = tokens flattened as they are."""
-
-    state_dropout: float = 0.0
-    """Dropout after the per-token MLP (VTNet's ``dropout_rate``, default 0)."""
 
     action_embed_dim: int = 64
     """Width of ReLU(Linear(previous action -> ...)) concatenated to the state (VTNet 64)."""
@@ -144,6 +164,12 @@ class CrestConfig:
     (categories, A). Used by the local embedding when the space has it; the ground-truth
     detector has none."""
 
+    @property
+    def transformer(self) -> TransformerSettings:
+        """The settings of this network's Residual Transformers."""
+        names = [f.name for f in fields(TransformerSettings)]
+        return TransformerSettings(**{n: getattr(self, n) for n in names})
+
     def __post_init__(self) -> None:
         """Validate every field and normalise the tuple-valued ones."""
         _choice("architecture", self.architecture, ARCHITECTURES)
@@ -171,7 +197,6 @@ class CrestConfig:
                 f"d_model must be a multiple of 4 (2D sine embedding), got {self.d_model}"
             )
         _unit_interval("dropout", self.dropout)
-        _unit_interval("state_dropout", self.state_dropout)
         _unit_interval("mask_threshold", self.mask_threshold)
         if self.global_grid is not None:
             _positive_int("global_grid", self.global_grid)

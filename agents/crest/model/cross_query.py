@@ -12,11 +12,9 @@ image cell: 49 x 256 at 224).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 from torch import Tensor, nn
 
-from agents.crest.model.config import CONNECTION_NAMES, FUSION_QUERIES
+from agents.crest.model.config import FUSION_QUERIES, PAPER_TRANSFORMER, TransformerSettings
 from agents.crest.model.residual_transformer import ResidualTransformer
 
 
@@ -27,14 +25,8 @@ class CrossQueryNetwork(nn.Module):
         self,
         n_global: int,
         n_local: int,
+        settings: TransformerSettings = PAPER_TRANSFORMER,
         *,
-        d_model: int = 256,
-        nhead: int = 8,
-        dim_feedforward: int = 512,
-        dropout: float = 0.1,
-        num_layers: int = 6,
-        connections: Iterable[str] = CONNECTION_NAMES,
-        decoder_query: str = "tgt",
         fusion_query: str = "global",
     ) -> None:
         """Build the network.
@@ -42,13 +34,7 @@ class CrossQueryNetwork(nn.Module):
         Args:
             n_global: Global tokens (CNN grid cells).
             n_local: Local tokens (categories).
-            d_model: Token width.
-            nhead: Attention heads.
-            dim_feedforward: Feed-forward hidden width.
-            dropout: Dropout in the transformer layers.
-            num_layers: Encoder and decoder layers of each RT.
-            connections: Residual connections of every RT (empty = standard transformers).
-            decoder_query: How decoder inputs enter the decoders (see ``ResidualTransformer``).
+            settings: What the three Residual Transformers share (``ResidualTransformer``).
             fusion_query: ``"global"`` or ``"local"``: which output queries RT(Embedding).
         """
         super().__init__()
@@ -56,24 +42,14 @@ class CrossQueryNetwork(nn.Module):
             raise ValueError(
                 f"fusion_query must be one of {list(FUSION_QUERIES)}, got {fusion_query!r}"
             )
-        conns = tuple(connections)
-        kw = {
-            "d_model": d_model,
-            "nhead": nhead,
-            "dim_feedforward": dim_feedforward,
-            "dropout": dropout,
-            "num_layers": num_layers,
-            "connections": conns,
-            "decoder_query": decoder_query,
-        }
         self.fusion_query = fusion_query
-        self.rt_global = ResidualTransformer(n_global, n_local, **kw)
-        self.rt_local = ResidualTransformer(n_local, n_global, **kw)
+        self.rt_global = ResidualTransformer(n_global, n_local, settings)
+        self.rt_local = ResidualTransformer(n_local, n_global, settings)
         if fusion_query == "global":
-            self.rt_embedding = ResidualTransformer(n_local, n_global, **kw)
+            self.rt_embedding = ResidualTransformer(n_local, n_global, settings)
             self.num_tokens = n_global
         else:
-            self.rt_embedding = ResidualTransformer(n_global, n_local, **kw)
+            self.rt_embedding = ResidualTransformer(n_global, n_local, settings)
             self.num_tokens = n_local
 
     def forward(self, global_tokens: Tensor, local_tokens: Tensor) -> Tensor:

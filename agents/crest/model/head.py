@@ -30,7 +30,6 @@ class NavigationHead(nn.Module):
         num_actions: int,
         *,
         state_mlp: tuple[int, ...] = (128, 64),
-        state_dropout: float = 0.0,
         action_embed_dim: int = 64,
         lstm_hidden: int = 512,
         lstm_layers: int = 2,
@@ -45,7 +44,6 @@ class NavigationHead(nn.Module):
             token_dim: Their width.
             num_actions: Size of the discrete action space.
             state_mlp: Widths of the per-token MLP (ReLU after each).
-            state_dropout: Dropout after the MLP.
             action_embed_dim: Width of the previous-action embedding.
             lstm_hidden: LSTM hidden size.
             lstm_layers: LSTM layers.
@@ -61,8 +59,6 @@ class NavigationHead(nn.Module):
         for w in state_mlp:
             layers += [nn.Linear(width, w), nn.ReLU()]
             width = w
-        if state_dropout > 0.0:
-            layers.append(nn.Dropout(state_dropout))
         self.state_embedding = nn.Sequential(*layers)
         self.state_dim = num_tokens * width
         self.num_actions = num_actions

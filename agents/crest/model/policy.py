@@ -49,7 +49,6 @@ class CrestPolicy(RecurrentPolicy):
             encoder.token_dim,
             num_actions,
             state_mlp=config.state_mlp,
-            state_dropout=config.state_dropout,
             action_embed_dim=config.action_embed_dim,
             lstm_hidden=config.lstm_hidden,
             lstm_layers=config.lstm_layers,

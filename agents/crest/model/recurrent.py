@@ -44,16 +44,6 @@ class RecurrentState(NamedTuple):
         """The states of the envs ``idx`` (indexing the batch axis of every tensor)."""
         return RecurrentState(self.h[:, idx], self.c[:, idx], self.prev_action_probs[idx])
 
-    def detach(self) -> RecurrentState:
-        """The same state cut from the autograd graph (truncated BPTT, rollout storage)."""
-        return RecurrentState(self.h.detach(), self.c.detach(), self.prev_action_probs.detach())
-
-    def to(self, device: torch.device | str) -> RecurrentState:
-        """The state on ``device``."""
-        return RecurrentState(
-            self.h.to(device), self.c.to(device), self.prev_action_probs.to(device)
-        )
-
     def reset_where(self, episode_start: Tensor) -> RecurrentState:
         """Zero the state of the envs where ``episode_start`` [B] (bool or 0/1) is set."""
         keep = (~episode_start.to(device=self.h.device, dtype=torch.bool)).to(self.h.dtype)

@@ -12,51 +12,34 @@ With ``Enc`` the encoder stack and ``Dec`` the decoder stack (post-norm layers a
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 import torch
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.crest.model.config import CONNECTION_NAMES, DECODER_QUERIES
+from agents.crest.model.config import CONNECTION_NAMES, PAPER_TRANSFORMER, TransformerSettings
 
 
 def _with_pos(x: Tensor, pos: Tensor | None) -> Tensor:
     return x if pos is None else x + pos
 
 
-class EncoderLayer(nn.Module):
-    """Post-norm encoder layer: self-attention, then ReLU feed-forward (VTNet ``forward_post``)."""
+def encoder_layer(d_model: int, nhead: int, dim_feedforward: int, dropout: float) -> nn.Module:
+    """Post-norm encoder layer: self-attention, then ReLU feed-forward (VTNet ``forward_post``).
 
-    def __init__(self, d_model: int, nhead: int, dim_feedforward: int, dropout: float) -> None:
-        """Build the layer.
-
-        Args:
-            d_model: Token width.
-            nhead: Attention heads.
-            dim_feedforward: Feed-forward hidden width.
-            dropout: Dropout rate (attention weights and both residual branches).
-        """
-        super().__init__()
-        self.self_attn = nn.MultiheadAttention(d_model, nhead, dropout=dropout, batch_first=True)
-        self.linear1 = nn.Linear(d_model, dim_feedforward)
-        self.linear2 = nn.Linear(dim_feedforward, d_model)
-        self.norm1 = nn.LayerNorm(d_model)
-        self.norm2 = nn.LayerNorm(d_model)
-        self.dropout = nn.Dropout(dropout)
-        self.dropout1 = nn.Dropout(dropout)
-        self.dropout2 = nn.Dropout(dropout)
-
-    def forward(self, src: Tensor) -> Tensor:
-        """Apply the layer to tokens [B, N, d]."""
-        attn = self.self_attn(src, src, src, need_weights=False)[0]
-        src = self.norm1(src + self.dropout1(attn))
-        ff = self.linear2(self.dropout(F.relu(self.linear1(src))))
-        return self.norm2(src + self.dropout2(ff))
+    Torch's own ``nn.TransformerEncoderLayer`` is that computation, with the same parameter
+    names as VTNet's layer; in inference (``act`` under no_grad / inference_mode, eval mode) it
+    runs torch's fused fast path.
+    """
+    return nn.TransformerEncoderLayer(
+        d_model, nhead, dim_feedforward, dropout, activation="relu", batch_first=True
+    )
 
 
 class DecoderLayer(nn.Module):
-    """Post-norm decoder layer: self-attention, cross-attention to the memory, feed-forward."""
+    """Post-norm decoder layer: self-attention, cross-attention to the memory, feed-forward.
+
+    Not torch's ``nn.TransformerDecoderLayer``: DETR and VTNet add the query position to the
+    queries and keys of both attentions (not to the values), which torch's layer cannot."""
 
     def __init__(self, d_model: int, nhead: int, dim_feedforward: int, dropout: float) -> None:
         """Build the layer.
@@ -106,10 +89,10 @@ class TransformerEncoder(nn.Module):
     def __init__(
         self, num_layers: int, d_model: int, nhead: int, dim_feedforward: int, dropout: float
     ) -> None:
-        """Build ``num_layers`` independent ``EncoderLayer``s (arguments as there)."""
+        """Build ``num_layers`` independent ``encoder_layer``s (arguments as there)."""
         super().__init__()
         self.layers = nn.ModuleList(
-            EncoderLayer(d_model, nhead, dim_feedforward, dropout) for _ in range(num_layers)
+            encoder_layer(d_model, nhead, dim_feedforward, dropout) for _ in range(num_layers)
         )
 
     def forward(self, src: Tensor) -> Tensor:
@@ -170,48 +153,27 @@ class ResidualTransformer(nn.Module):
     """
 
     def __init__(
-        self,
-        n_enc: int,
-        n_dec: int,
-        *,
-        d_model: int = 256,
-        nhead: int = 8,
-        dim_feedforward: int = 512,
-        dropout: float = 0.1,
-        num_layers: int = 6,
-        connections: Iterable[str] = CONNECTION_NAMES,
-        decoder_query: str = "tgt",
+        self, n_enc: int, n_dec: int, settings: TransformerSettings = PAPER_TRANSFORMER
     ) -> None:
         """Build the transformer.
 
         Args:
             n_enc: Tokens of the encoder input.
             n_dec: Tokens of the decoder input (and of the output).
-            d_model: Token width.
-            nhead: Attention heads.
-            dim_feedforward: Feed-forward hidden width.
-            dropout: Dropout in the layers.
-            num_layers: Encoder layers and decoder layers (each).
-            connections: Subset of ``("C1", "C2", "C3")``; empty = standard Transformer.
-            decoder_query: ``"tgt"``: ``dec_in`` is the decoder's token sequence; ``"pos"``: the
-                decoder starts from zeros and ``dec_in`` is added to its queries in every
-                layer (DETR/VTNet). C3 adds ``dec_in`` to the output either way.
+            settings: Width, heads, layers, dropout, the connections (a subset of
+                ``("C1", "C2", "C3")``; empty = standard Transformer) and ``decoder_query``:
+                ``"tgt"``: ``dec_in`` is the decoder's token sequence; ``"pos"``: the decoder
+                starts from zeros and ``dec_in`` is added to its queries in every layer
+                (DETR/VTNet). C3 adds ``dec_in`` to the output either way.
         """
         super().__init__()
-        conns = tuple(connections)
-        bad = [c for c in conns if c not in CONNECTION_NAMES]
-        if bad:
-            raise ValueError(f"connections must be from {list(CONNECTION_NAMES)}, got {bad}")
-        if decoder_query not in DECODER_QUERIES:
-            raise ValueError(
-                f"decoder_query must be one of {list(DECODER_QUERIES)}, got {decoder_query!r}"
-            )
+        s = settings
         self.n_enc, self.n_dec = n_enc, n_dec
-        self.c1, self.c2, self.c3 = ("C1" in conns), ("C2" in conns), ("C3" in conns)
-        self.decoder_query = decoder_query
-        sizes = (d_model, nhead, dim_feedforward, dropout)
-        self.encoder = TransformerEncoder(num_layers, *sizes)
-        self.decoder = TransformerDecoder(num_layers, *sizes)
+        self.c1, self.c2, self.c3 = (name in s.connections for name in CONNECTION_NAMES)
+        self.decoder_query = s.decoder_query
+        sizes = (s.d_model, s.nhead, s.dim_feedforward, s.dropout)
+        self.encoder = TransformerEncoder(s.num_layers, *sizes)
+        self.decoder = TransformerDecoder(s.num_layers, *sizes)
         # VTNet/DETR ``_reset_parameters``: Xavier-uniform for every matrix of the transformer.
         for p in [*self.encoder.parameters(), *self.decoder.parameters()]:
             if p.dim() > 1:

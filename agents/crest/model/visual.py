@@ -17,7 +17,7 @@ from agents.crest.model.residual_transformer import ResidualTransformer
 
 def _mask(config: CrestConfig, stage: str) -> nn.Module:
     if config.mask_threshold > 0.0 and config.mask_stage == stage:
-        return RandomMask(config.mask_threshold, config.mask_rescale)
+        return RandomMask(config.mask_threshold)
     return nn.Identity()
 
 
@@ -74,22 +74,13 @@ class TransformerVisualEncoder(nn.Module):
         self.mask_global = _mask(config, "tokens")
         self.mask_local = _mask(config, "tokens")
         n_global, n_local = self.global_feature.num_tokens, num_categories
-        kw = {
-            "d_model": config.d_model,
-            "nhead": config.nhead,
-            "dim_feedforward": config.dim_feedforward,
-            "dropout": config.dropout,
-            "num_layers": config.num_layers,
-            "connections": config.connections,
-            "decoder_query": config.decoder_query,
-        }
         if config.architecture == "crest":
             self.transformer: nn.Module = CrossQueryNetwork(
-                n_global, n_local, fusion_query=config.fusion_query, **kw
+                n_global, n_local, config.transformer, fusion_query=config.fusion_query
             )
             self.num_tokens = self.transformer.num_tokens
         else:
-            self.transformer = ResidualTransformer(n_local, n_global, **kw)
+            self.transformer = ResidualTransformer(n_local, n_global, config.transformer)
             self.num_tokens = n_global
         self.token_dim = config.d_model
 

@@ -108,6 +108,101 @@ def val_loss(
     return total / max(n, 1)
 
 
+def _state(net: Any, opt: Any, sched: Any, epoch: int, run_args: dict[str, Any]) -> dict:
+    """What ``last.pt`` holds after ``epoch`` epochs (``_resume`` reads it)."""
+    return {
+        "net": net.state_dict(),
+        "opt": opt.state_dict(),
+        "sched": sched.state_dict(),
+        "torch_rng": torch.get_rng_state(),
+        "epoch": epoch,
+        **run_args,
+    }
+
+
+def _log(path: Path, row: dict[str, Any]) -> None:
+    """One epoch's row, appended to ``log.jsonl`` and printed on stderr."""
+    with open(path, "a") as f:
+        f.write(json.dumps(row) + "\n")
+    print(json.dumps(row), file=sys.stderr)
+
+
+def _frames(split: Any, config: DetectorConfig) -> tuple[torch.Tensor, torch.Tensor]:
+    """A split's rgb frames and per-pixel class targets.
+
+    Raises:
+        ValueError: frames of another size than the config's.
+    """
+    size = int(split["size"])
+    if config.image_size != size:
+        raise ValueError(f"data is {size} px but the config wants {config.image_size}")
+    return torch.from_numpy(split["rgb"]), targets(split["segmentation"], config.num_categories)
+
+
+def _resume(last: Path, net: Any, opt: Any, sched: Any, run_args: dict[str, Any]) -> int:
+    """Load ``last`` (a run's ``last.pt``) into the net, optimiser, schedule and torch RNG;
+    returns the epochs done.
+
+    Raises:
+        FileNotFoundError: no ``last``; ValueError: it was made with other ``run_args``.
+    """
+    if not last.is_file():
+        raise FileNotFoundError(f"--resume: no {last}")
+    st = torch.load(last, map_location="cpu", weights_only=True)
+    if {k: st.get(k) for k in run_args} != run_args:
+        raise ValueError(
+            f"--resume continues the run in {last} "
+            f"({', '.join(f'{k}={st.get(k)}' for k in run_args)}): give the same values, or "
+            "start afresh in another --work"
+        )
+    net.load_state_dict(st["net"])
+    opt.load_state_dict(st["opt"])
+    sched.load_state_dict(st["sched"])
+    torch.set_rng_state(st["torch_rng"])
+    return int(st["epoch"])
+
+
+def _epoch(
+    net: Any,
+    opt: Any,
+    sched: Any,
+    rgb: torch.Tensor,
+    tgt: torch.Tensor,
+    weight: torch.Tensor,
+    batch_size: int,
+    desc: str | None,
+) -> float:
+    """One pass over the frames in a random order, half of each batch flipped left-right;
+    returns the running (exponential) train loss. ``desc``: a tqdm bar's label (None: no bar)."""
+    steps = -(-len(rgb) // batch_size)
+    order = torch.randperm(len(rgb))
+    bar = None
+    if desc is not None:
+        from tqdm import tqdm
+
+        bar = tqdm(total=steps, desc=desc, unit="step")
+    run = 0.0
+    for k in range(steps):
+        idx = order[k * batch_size : (k + 1) * batch_size]
+        x, y = rgb[idx], tgt[idx]
+        flip = torch.rand(len(idx)) < 0.5
+        x = torch.where(flip[:, None, None, None], x.flip(2), x)
+        y = torch.where(flip[:, None, None], y.flip(2), y)
+        logits = net(rgb_to_input(x))[0]
+        loss, parts = loss_fn(logits, y, weight)
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        opt.step()
+        sched.step()
+        run = 0.9 * run + 0.1 * loss.item() if k else loss.item()
+        if bar is not None:
+            bar.update(1)
+            bar.set_postfix(loss=f"{run:.3f}", **{p: f"{v:.3f}" for p, v in parts.items()})
+    if bar is not None:
+        bar.close()
+    return run
+
+
 def train(
     data: str | Path,
     out: str | Path,
@@ -144,94 +239,31 @@ def train(
         torch.set_num_threads(threads)
     torch.manual_seed(seed)
     data = Path(data)
-    tr, va = dataset.load(data / "train.npz"), dataset.load(data / "val.npz")
-    size = int(tr["size"])
-    config = config or DetectorConfig(image_size=size)
-    if config.image_size != size:
-        raise ValueError(f"data is {size} px but the config wants {config.image_size}")
-    rgb, tgt = torch.from_numpy(tr["rgb"]), targets(tr["segmentation"], config.num_categories)
-    vrgb, vtgt = torch.from_numpy(va["rgb"]), targets(va["segmentation"], config.num_categories)
+    tr, va = (dataset.load(data / f"{split}.npz") for split in ("train", "val"))
+    config = config or DetectorConfig(image_size=int(tr["size"]))
+    (rgb, tgt), (vrgb, vtgt) = _frames(tr, config), _frames(va, config)
     weight = class_weights(tgt, config.num_categories + 1)
     net = DetectorNet(config)
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
-    steps_per_epoch = -(-len(rgb) // batch_size)
-    sched = torch.optim.lr_scheduler.OneCycleLR(
-        opt, max_lr=lr, total_steps=epochs * steps_per_epoch, pct_start=0.15
-    )
-    work = Path(work)
-    last, log_path = work / "last.pt", work / "log.jsonl"
-    start = 0
-    if resume:
-        if not last.is_file():
-            raise FileNotFoundError(f"--resume: no {last}")
-        st = torch.load(last, map_location="cpu", weights_only=True)
-        run = {"epochs": epochs, "batch_size": batch_size, "lr": lr, "seed": seed}
-        if {k: st.get(k) for k in run} != run:
-            raise ValueError(
-                f"--resume continues the run in {last} "
-                f"({', '.join(f'{k}={st.get(k)}' for k in run)}): give the same values, or "
-                "start afresh in another --work"
-            )
-        net.load_state_dict(st["net"])
-        opt.load_state_dict(st["opt"])
-        sched.load_state_dict(st["sched"])
-        torch.set_rng_state(st["torch_rng"])
-        start = int(st["epoch"])
+    total = epochs * -(-len(rgb) // batch_size)
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total, pct_start=0.15)
+    last, log_path = Path(work) / "last.pt", Path(work) / "log.jsonl"
+    run_args = {"epochs": epochs, "batch_size": batch_size, "lr": lr, "seed": seed}
+    start = _resume(last, net, opt, sched, run_args) if resume else 0
     t_start = time.perf_counter()
-
-    def state(epoch: int) -> dict[str, Any]:
-        return {
-            "net": net.state_dict(),
-            "opt": opt.state_dict(),
-            "sched": sched.state_dict(),
-            "torch_rng": torch.get_rng_state(),
-            "epoch": epoch,
-            "epochs": epochs,
-            "batch_size": batch_size,
-            "lr": lr,
-            "seed": seed,
-        }
-
     net.train()
     epoch = start
     try:
         for epoch in range(start, epochs):
-            order = torch.randperm(len(rgb))
-            bar = None
-            if progress:
-                from tqdm import tqdm
-
-                bar = tqdm(total=steps_per_epoch, desc=f"epoch {epoch + 1}/{epochs}", unit="step")
-            run = 0.0
-            for k in range(steps_per_epoch):
-                idx = order[k * batch_size : (k + 1) * batch_size]
-                x, y = rgb[idx], tgt[idx]
-                flip = torch.rand(len(idx)) < 0.5
-                x = torch.where(flip[:, None, None, None], x.flip(2), x)
-                y = torch.where(flip[:, None, None], y.flip(2), y)
-                logits = net(rgb_to_input(x))[0]
-                loss, parts = loss_fn(logits, y, weight)
-                opt.zero_grad(set_to_none=True)
-                loss.backward()
-                opt.step()
-                sched.step()
-                run = 0.9 * run + 0.1 * loss.item() if k else loss.item()
-                if bar is not None:
-                    bar.update(1)
-                    bar.set_postfix(loss=f"{run:.3f}", **{p: f"{v:.3f}" for p, v in parts.items()})
-            if bar is not None:
-                bar.close()
+            desc = f"epoch {epoch + 1}/{epochs}" if progress else None
+            run = _epoch(net, opt, sched, rgb, tgt, weight, batch_size, desc)
             vl = val_loss(net, vrgb, vtgt, weight)
-            _save_state(last, state(epoch + 1))
-            row = {
-                "epoch": epoch + 1,
-                "train_loss": run,
-                "val_loss": vl,
-                "minutes": (time.perf_counter() - t_start) / 60,
-            }
-            with open(log_path, "a") as f:
-                f.write(json.dumps(row) + "\n")
-            print(json.dumps(row), file=sys.stderr)
+            _save_state(last, _state(net, opt, sched, epoch + 1, run_args))
+            minutes = (time.perf_counter() - t_start) / 60
+            _log(
+                log_path,
+                {"epoch": epoch + 1, "train_loss": run, "val_loss": vl, "minutes": minutes},
+            )
     except KeyboardInterrupt:
         # last.pt already holds the last complete epoch; a half epoch would leave the one-cycle
         # schedule and the batch order out of step on resume, so it is not saved.
@@ -244,10 +276,7 @@ def train(
         "data": str(data),
         "data_seed": int(tr["seed"]),
         "train_frames": len(rgb),
-        "epochs": epochs,
-        "batch_size": batch_size,
-        "lr": lr,
-        "seed": seed,
+        **run_args,
         "minutes": round((time.perf_counter() - t_start) / 60, 1),
     }
     det = Detector(net, meta)

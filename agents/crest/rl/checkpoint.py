@@ -14,7 +14,7 @@ import torch
 from gymnasium import spaces
 
 from agents.crest.model.config import CrestConfig
-from agents.crest.model.factory import build_policy
+from agents.crest.model.factory import build_policy, config_dict
 from agents.crest.model.policy import CrestPolicy
 from mjnav.fileio import atomic_write
 
@@ -92,6 +92,77 @@ def load(path: str | os.PathLike[str], map_location: str | torch.device = "cpu")
     return doc
 
 
+@dataclasses.dataclass
+class Progress:
+    """A run's counters: saved in every checkpoint, restored by ``--resume``."""
+
+    step: int = 0
+    update: int = 0
+    episodes: int = 0
+    best_val: dict[str, float] = dataclasses.field(
+        default_factory=lambda: {"success": -1.0, "spl": -1.0}
+    )
+    elapsed_s: float = 0.0
+
+
+def resume_payload(
+    *,
+    train_config: dict[str, Any],
+    policy: torch.nn.Module,
+    optimizer: torch.optim.Optimizer,
+    env: dict[str, Any],
+    progress: Progress,
+    world_size: int,
+    np_rng: np.random.Generator,
+) -> dict[str, Any]:
+    """Everything ``--resume`` needs: config, weights, optimiser, counters and RNG states."""
+    model_cfg = {
+        k: list(v) if isinstance(v, tuple) else v for k, v in config_dict(policy.config).items()
+    }
+    return {
+        "variant": train_config["variant"],
+        "model_config": model_cfg,
+        "train_config": train_config,
+        "env": env,
+        "model": policy.state_dict(),
+        "optimizer": optimizer.state_dict(),
+        **dataclasses.asdict(progress),
+        "world_size": world_size,
+        "rng": rng_state(np_rng),
+    }
+
+
+def restore(
+    doc: dict[str, Any], policy: torch.nn.Module, optimizer: torch.optim.Optimizer, variant: str
+) -> Progress:
+    """Load a ``resume_payload`` into ``policy`` and ``optimizer``; returns its counters (the RNG
+    states are the caller's: ``set_rng_state``).
+
+    Raises:
+        CheckpointError: an exported (weights-only) file, or one of another network.
+    """
+    if "optimizer" not in doc:
+        raise CheckpointError(
+            "this checkpoint holds weights only (made by python -m agents.crest.tools.export, "
+            "e.g. under models/checkpoints/): it cannot be resumed; resume from the run's "
+            "last.pt"
+        )
+    try:
+        policy.load_state_dict(doc["model"])
+        optimizer.load_state_dict(doc["optimizer"])
+    except (RuntimeError, ValueError, KeyError) as err:
+        raise CheckpointError(
+            f"checkpoint does not match the {variant!r} network: {str(err).splitlines()[0]}"
+        ) from err
+    return Progress(
+        step=int(doc["step"]),
+        update=int(doc["update"]),
+        episodes=int(doc["episodes"]),
+        best_val=dict(doc.get("best_val", Progress().best_val)),
+        elapsed_s=float(doc.get("elapsed_s", 0.0)),
+    )
+
+
 #: What ``export`` keeps: enough to evaluate, record and fine-tune from (not to ``--resume``).
 _EXPORTED = (*_REQUIRED, "step", "update", "episodes", "best_val", "elapsed_s", "world_size")
 
@@ -121,6 +192,17 @@ def exported(doc: dict[str, Any], meta: dict[str, Any] | None = None) -> dict[st
     return out
 
 
+def snapshot_due(before: int, after: int, every: int) -> bool:
+    """Whether the step count went past (or onto) a multiple of ``every`` (0: never): a
+    ``step_N.pt`` snapshot is due."""
+    return every > 0 and after // every > before // every
+
+
+#: ``CrestConfig`` fields that older checkpoints hold and this code no longer has, each with the
+#: one value it ever took (the field did nothing at that value): dropped on load.
+RETIRED_MODEL_FIELDS: dict[str, Any] = {"mask_rescale": False, "state_dropout": 0.0}
+
+
 def model_config(doc: dict[str, Any]) -> CrestConfig:
     """The ``CrestConfig`` stored in a checkpoint.
 
@@ -128,6 +210,9 @@ def model_config(doc: dict[str, Any]) -> CrestConfig:
         CheckpointError: fields this code does not know or invalid values.
     """
     d = dict(doc["model_config"])
+    for key, value in RETIRED_MODEL_FIELDS.items():
+        if key in d and d[key] == value:
+            del d[key]
     for key in ("connections", "state_mlp"):
         if key in d:
             d[key] = tuple(d[key])

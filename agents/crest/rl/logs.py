@@ -5,9 +5,12 @@ from __future__ import annotations
 import csv
 import json
 import math
+import sys
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
+from agents.crest.rl.monitors import Finished
 from agents.crest.rl.presets import TrainConfig
 
 #: Columns of ``log.csv`` (a row per logged update; val columns filled at val evals).
@@ -31,6 +34,30 @@ CSV_FIELDS: tuple[str, ...] = (
     "val_dts",
     "lr",
 )
+
+
+def window_means(
+    window: Sequence[Finished],
+    n_finished: int,
+    all_ranks: Callable[[list[float]], list[float]],
+) -> tuple[int, dict[str, float | None]]:
+    """The episodes finished in this update over all ranks, and ``success``, ``reward`` and
+    ``episode_length`` averaged over every rank's window of recent episodes (None while empty).
+
+    Args:
+        all_ranks: sums a list of floats over the ranks (``DistInfo.sum``).
+    """
+    totals = [
+        float(n_finished),
+        sum(f.success for f in window),
+        sum(f.ret for f in window),
+        sum(f.length for f in window),
+        float(len(window)),
+    ]
+    finished, success, ret, length, n = all_ranks(totals)
+    if not n:
+        return int(finished), {"success": None, "reward": None, "episode_length": None}
+    return int(finished), {"success": success / n, "reward": ret / n, "episode_length": length / n}
 
 
 class TrainLogs:
@@ -87,3 +114,34 @@ class TrainLogs:
             self.tb.close()
         if self.rr is not None:
             self.rr.close()
+
+
+class ProgressBar:
+    """tqdm on stderr: env steps of the budget, with steps/s, return, SR and episodes."""
+
+    def __init__(self, cfg: TrainConfig, initial: int) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(
+            total=cfg.total_steps,
+            initial=initial,
+            unit="step",
+            file=sys.stderr,
+            dynamic_ncols=True,
+            mininterval=1.0 if sys.stderr.isatty() else 30.0,
+            desc=f"{cfg.variant}",
+        )
+
+    def show(self, row: dict[str, Any], steps: int) -> None:
+        """Advance by ``steps`` and show the update's ``row``."""
+        self.bar.update(steps)
+        self.bar.set_postfix(
+            sps=row["steps_per_s"],
+            R=f"{row['reward']:.2f}" if row["reward"] is not None else "-",
+            SR=f"{row['success']:.2f}" if row["success"] is not None else "-",
+            ep=row["episodes"],
+            refresh=False,
+        )
+
+    def close(self) -> None:
+        self.bar.close()

@@ -8,6 +8,7 @@ one all-reduce per minibatch before the optimiser step (synchronous data paralle
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -33,6 +34,22 @@ class RolloutStorage:
         B: Number of envs.
         device: Where the tensors live.
     """
+
+    @classmethod
+    def for_policy(
+        cls, policy: RecurrentPolicy, space: Any, T: int, B: int, device: torch.device | str
+    ) -> RolloutStorage:
+        """Storage for ``policy``'s inputs from an observation ``space`` (a ``spaces.Dict``):
+        a frozen CNN's map is stored instead of rgb (``precomputed_shapes``), and the PPO epochs
+        then skip the CNN."""
+        shapes = {
+            k: (
+                tuple(s.shape),
+                torch.uint8 if k == "rgb" else torch.int64 if k == "target" else torch.float32,
+            )
+            for k, s in space.spaces.items()
+        }
+        return cls(policy.precomputed_shapes(shapes), T, B, device)
 
     def __init__(
         self,
@@ -115,6 +132,11 @@ class PPOSettings:
     value_coef: float
     entropy_coef: float
     max_grad_norm: float
+
+    @classmethod
+    def of(cls, config: Any) -> PPOSettings:
+        """The knobs of a ``TrainConfig`` (or anything with fields of these names)."""
+        return cls(**{f.name: getattr(config, f.name) for f in dataclasses.fields(cls)})
 
 
 def _all_reduce_grads(params: list[torch.nn.Parameter]) -> None:

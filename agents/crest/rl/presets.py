@@ -4,26 +4,25 @@ and their CLI."""
 from __future__ import annotations
 
 import argparse
-import ast
 import dataclasses
-import types
 import typing
 from dataclasses import dataclass, field
 from typing import Any
 
 from agents.crest.model.factory import VARIANTS
+from agents.crest.rl.argtypes import argtype, literal
 
 #: Small scenes, one per kind except the large living rooms (smallest floor area of each kind's
 #: train scenes): the ``quick`` preset learns on these.
 QUICK_SCENES: tuple[str, ...] = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01")
 
-#: The detector whose backbone is the CPU presets' frozen global-feature CNN (issue 14).
+#: The detector whose backbone is the CPU presets' frozen global-feature CNN.
 DETECTOR = "models/perception/detector64.pt"
 
 #: Model overrides of the ``quick`` preset: light CNN, one layer, narrow tokens, one LSTM layer.
 #: About 2 M parameters. The CNN is the shipped detector's backbone, frozen, as the paper's
 #: global feature is a frozen pretrained ResNet18: the rollout stores its maps and the PPO
-#: epochs skip it (update 3.2-3.6 against 4.9-6.2 ms per sample learning the CNN by RL).
+#: epochs skip it (docs/performance.md: the update's cost with and without).
 QUICK_MODEL: dict[str, Any] = {
     "target_shortcut": 64,
     "backbone": "light",
@@ -38,7 +37,7 @@ QUICK_MODEL: dict[str, Any] = {
 }
 
 
-def _f(default: Any, help: str) -> Any:
+def option(default: Any, help: str) -> Any:
     """A dataclass field with its help text (the CLI is built from these)."""
     if isinstance(default, dict | list):
         return field(default_factory=lambda: type(default)(default), metadata={"help": help})
@@ -53,86 +52,92 @@ class TrainConfig:
     paper's reward (-0.001 per step, +5 for a successful DONE), trained in one stage from scratch.
     """
 
-    variant: str = _f("crest", f"model variant, one of {list(VARIANTS)}")
+    variant: str = option("crest", f"model variant, one of {list(VARIANTS)}")
     model: dict[str, Any] = field(
         default_factory=dict,
         metadata={"help": "CrestConfig overrides (CLI: --model KEY=VALUE, repeatable)"},
     )
-    scenes: str | tuple[str, ...] = _f("train", "training scenes: a split or comma-separated names")
-    render_size: int = _f(224, "egocentric image side in pixels")
-    pin_scenes: bool = _f(
+    scenes: str | tuple[str, ...] = option(
+        "train", "training scenes: a split or comma-separated names"
+    )
+    render_size: int = option(224, "egocentric image side in pixels")
+    pin_scenes: bool = option(
         False,
         "env i trains on scenes[i::num_envs] only and keeps them all compiled, so a reset "
         "switches to a compiled scene (~35 ms here) instead of compiling one (~220 ms): for "
         "many scenes and few envs",
     )
-    perception: str = _f(
+    perception: str = option(
         "gt",
         "detections the agent reads: gt (the env's ground-truth detector) or the path of a "
         "learned detector file (agents.crest.perception), which also adds detection_features",
     )
-    perception_cache_mb: int = _f(
+    perception_cache_mb: int = option(
         2048,
         "with a learned detector: MB of detector outputs by pose that each env process keeps "
         "(agents.crest.perception.wrapper.PoseCache; the observations are the same with or "
         "without it); 0 runs the detector on every frame",
     )
-    max_episode_steps: int | None = _f(
+    max_episode_steps: int | None = option(
         None, "step limit per episode (None: 100, 200 in living rooms)"
     )
-    num_envs: int = _f(8, "env processes per rank (gymnasium AsyncVectorEnv)")
-    vectorization: str = _f(
+    num_envs: int = option(
+        8, "envs per rank, in ceil(num_envs / envs_per_worker) worker processes (rl.vector)"
+    )
+    vectorization: str = option(
         "async", "async (worker processes, envs_per_worker each) or sync (in-process, for tests)"
     )
-    envs_per_worker: int = _f(
+    envs_per_worker: int = option(
         1,
         "envs each worker process steps in turn (async): fewer processes than envs, so a "
         "2-core machine does not spend its time switching between 8+ processes",
     )
-    worker_restarts: int = _f(
+    worker_restarts: int = option(
         3,
         "env workers that die (killed, renderer crash) are replaced this many times in all; "
         "one more death saves last.pt and exits with status 3 (continue with --resume)",
     )
-    rollout_steps: int = _f(128, "steps per env per rollout (PPO horizon T)")
-    total_steps: int | None = _f(None, "stop after this many env steps over all ranks")
-    total_episodes: int | None = _f(2_000_000, "stop after this many episodes over all ranks")
-    time_limit_min: float | None = _f(None, "stop after this many minutes of wall time")
-    lr: float = _f(1e-4, "Adam learning rate (VTNet 1e-4)")
-    lr_decay: bool = _f(
+    rollout_steps: int = option(128, "steps per env per rollout (PPO horizon T)")
+    total_steps: int | None = option(None, "stop after this many env steps over all ranks")
+    total_episodes: int | None = option(2_000_000, "stop after this many episodes over all ranks")
+    time_limit_min: float | None = option(None, "stop after this many minutes of wall time")
+    lr: float = option(1e-4, "Adam learning rate (VTNet 1e-4)")
+    lr_decay: bool = option(
         False,
         "decay lr linearly to 0 over the budget: the most used of total_steps, total_episodes "
         "and time_limit_min (DD-PPO, habitat-lab use_linear_lr_decay)",
     )
-    adam_eps: float = _f(1e-5, "Adam epsilon")
-    gamma: float = _f(0.99, "discount (VTNet 0.99)")
-    gae_lambda: float = _f(0.95, "GAE lambda (DD-PPO 0.95)")
-    clip: float = _f(0.2, "PPO ratio clip (DD-PPO 0.2)")
-    epochs: int = _f(4, "PPO epochs per rollout (DD-PPO 4)")
-    minibatches: int = _f(2, "minibatches per epoch, split over envs (DD-PPO 2)")
-    value_coef: float = _f(0.5, "value-loss coefficient")
-    entropy_coef: float = _f(0.01, "entropy bonus (VTNet 0.01)")
-    max_grad_norm: float = _f(0.5, "gradient-norm clip (DD-PPO 0.5)")
-    seed: int = _f(0, "seed of torch, numpy and the envs")
-    checkpoint_every: int = _f(50, "write last.pt every this many updates")
-    snapshot_every: int = _f(
+    adam_eps: float = option(1e-5, "Adam epsilon")
+    gamma: float = option(0.99, "discount (VTNet 0.99)")
+    gae_lambda: float = option(0.95, "GAE lambda (DD-PPO 0.95)")
+    clip: float = option(0.2, "PPO ratio clip (DD-PPO 0.2)")
+    epochs: int = option(4, "PPO epochs per rollout (DD-PPO 4)")
+    minibatches: int = option(2, "minibatches per epoch, split over envs (DD-PPO 2)")
+    value_coef: float = option(0.5, "value-loss coefficient")
+    entropy_coef: float = option(0.01, "entropy bonus (VTNet 0.01)")
+    max_grad_norm: float = option(0.5, "gradient-norm clip (DD-PPO 0.5)")
+    seed: int = option(0, "seed of torch, numpy and the envs")
+    checkpoint_every: int = option(50, "write last.pt every this many updates")
+    snapshot_every: int = option(
         0,
         "also keep the full checkpoint as step_N.pt when the run passes a multiple of this many "
         "env steps (for comparisons at an equal budget, e.g. the ablations' 1 M); 0 = never",
     )
-    eval_every: int = _f(100, "val eval (keeps best.pt) every this many updates; 0 = never")
-    eval_episodes: int = _f(40, "fixed val episodes of the periodic eval")
-    eval_max_steps: int | None = _f(None, "step limit of the periodic eval (None: the env's)")
-    record_every: int = _f(200, "record a sampled episode to train.rrd every this many updates")
-    log_every: int = _f(1, "write scalars every this many updates")
-    torch_threads: int | None = _f(None, "torch intra-op threads per rank (None: torch's default)")
-    rollout_threads: int | None = _f(
+    eval_every: int = option(100, "val eval (keeps best.pt) every this many updates; 0 = never")
+    eval_episodes: int = option(40, "fixed val episodes of the periodic eval")
+    eval_max_steps: int | None = option(None, "step limit of the periodic eval (None: the env's)")
+    record_every: int = option(200, "record a sampled episode to train.rrd every this many updates")
+    log_every: int = option(1, "write scalars every this many updates")
+    torch_threads: int | None = option(
+        None, "torch intra-op threads per rank (None: torch's default)"
+    )
+    rollout_threads: int | None = option(
         1,
         "torch threads while collecting rollouts (None: as torch_threads): a batch of a few "
         "observations gains nothing from more, and idle OpenMP threads spin on the cores the "
         "env workers need",
     )
-    device: str = _f("auto", "auto (cuda when available), cpu or cuda")
+    device: str = option("auto", "auto (cuda when available), cpu or cuda")
 
     def __post_init__(self) -> None:
         """Validate the fields and normalise ``scenes``."""
@@ -262,11 +267,11 @@ QUICK = TrainConfig(
     device="cpu",
 )
 
-#: ``cpu``: the whole benchmark on a 2-core CPU (issue 13): the quick network and recipe on all
+#: ``cpu``: the whole benchmark on a 2-core CPU: the quick network and recipe on all
 #: 80 train scenes (pinned: 10 compiled scenes per env), 50-step training episodes, and the
 #: periodic eval at the env's own limits (100 steps, 200 in living rooms) on 40 val episodes.
-#: The budget is the issue's 2 M steps; at this machine's ~100-150 steps/s that is 4-6 hours,
-#: so runs here use --time-limit-min and resume (docs/results.md).
+#: A 2 M-step budget takes hours on 2 cores: runs here use --time-limit-min or --stop-at and
+#: resume (docs/results.md).
 CPU = dataclasses.replace(
     QUICK,
     scenes="train",
@@ -280,47 +285,23 @@ CPU = dataclasses.replace(
     record_every=200,
 )
 
+
+def budget_used(cfg: TrainConfig, step: int, episodes: int, minutes: float) -> float:
+    """Fraction of a run's budget used: the largest of steps, episodes and minutes (0 to 1)."""
+    used = [0.0]
+    if cfg.total_steps is not None:
+        used.append(step / cfg.total_steps)
+    if cfg.total_episodes is not None:
+        used.append(episodes / cfg.total_episodes)
+    if cfg.time_limit_min is not None:
+        used.append(minutes / cfg.time_limit_min)
+    return min(1.0, max(used))
+
+
 PRESETS: dict[str, TrainConfig] = {"quick": QUICK, "cpu": CPU, "paper": PAPER}
 
 #: Fields that fix the network or its inputs: a checkpoint cannot be resumed with others.
 STRUCTURAL_FIELDS: tuple[str, ...] = ("variant", "model", "render_size", "perception")
-
-
-def _parse_value(text: str) -> Any:
-    """A CLI value: Python literal if it parses (1, 0.5, None, (1, 2)), else the string."""
-    try:
-        return ast.literal_eval(text)
-    except (ValueError, SyntaxError):
-        return text
-
-
-def _converter(tp: Any) -> Any:
-    """argparse ``type=`` for a field annotation (int, float, str, optional ones)."""
-    args = typing.get_args(tp)
-    if typing.get_origin(tp) in (typing.Union, types.UnionType) and type(None) in args:
-        inner = [a for a in args if a is not type(None)]
-        conv = _converter(inner[0]) if len(inner) == 1 else str
-
-        def optional(text: str) -> Any:
-            return None if text.lower() in ("none", "null") else conv(text)
-
-        return optional
-    if tp is bool:
-
-        def boolean(text: str) -> bool:
-            low = text.lower()
-            if low in ("true", "1", "yes", "on"):
-                return True
-            if low in ("false", "0", "no", "off"):
-                return False
-            raise argparse.ArgumentTypeError(f"expected true or false, got {text!r}")
-
-        return boolean
-    if tp is int:
-        return lambda text: int(float(text)) if "e" in text.lower() else int(text)
-    if tp is float:
-        return float
-    return str
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
@@ -341,7 +322,7 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
             continue
         group.add_argument(
             flag,
-            type=_converter(hints[f.name]),
+            type=argtype(hints[f.name]),
             default=argparse.SUPPRESS,  # absent != an explicit "none"
             metavar=f.name.upper(),
             help=f"{help_text} (paper: {getattr(PAPER, f.name)!r}, "
@@ -375,7 +356,7 @@ def parse_model_overrides(items: list[str]) -> dict[str, Any]:
         key, sep, text = item.partition("=")
         if not sep:
             raise ValueError(f"--model takes KEY=VALUE, got {item!r}")
-        model[key.strip()] = _parse_value(text.strip())
+        model[key.strip()] = literal(text.strip())
     return model
 
 

@@ -1,6 +1,8 @@
 """Research scripts on the CResT model, each a ``python -m agents.crest.tools.<name>`` command.
 
 ``probe_done`` (can a network learn where DONE succeeds?), ``diagnose_gradients`` (gradient at
-the transformer inputs, Residual vs standard), ``curves`` (learning curves from ``log.csv``) and
-``benchmark`` (parameter counts and timings).
+the transformer inputs, Residual vs standard), ``diagnose_policy`` (what a trained policy sees,
+and PPO's noise), ``curves`` (learning curves from ``log.csv``), ``table`` (eval results as a
+Markdown table), ``export`` (a shippable copy of a checkpoint) and ``benchmark`` (parameter
+counts and timings).
 """

@@ -44,7 +44,7 @@ def at_steps(rows: list[dict[str, float]], every: int) -> list[tuple[int, dict[s
     return out
 
 
-def _f(v: float, d: int = 3) -> str:
+def _num(v: float, d: int = 3) -> str:
     return "-" if math.isnan(v) else f"{v:.{d}f}"
 
 
@@ -131,11 +131,8 @@ def main(argv: list[str] | None = None) -> int:
         cells = []
         for c in curves.values():
             r = c.get(s)
-            cells.append(
-                ""
-                if r is None
-                else f"{_f(r['success'], 2)} / {_f(r['reward'], 2)} / {_f(r['val_success'], 2)}"
-            )
+            keys = ("success", "reward", "val_success")
+            cells.append("" if r is None else " / ".join(_num(r[k], 2) for k in keys))
         print(f"| {s} | " + " | ".join(cells) + " |")
     return 0
 

@@ -16,6 +16,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
+from agents.crest.model.config import TransformerSettings
 from agents.crest.model.cross_query import CrossQueryNetwork
 from agents.crest.model.residual_transformer import ResidualTransformer
 
@@ -52,19 +53,14 @@ def measure(
         ``"rt"`` the global input is the encoder's and the local input the decoder's.
     """
     torch.manual_seed(seed)
-    kw = {
-        "d_model": d_model,
-        "nhead": 8,
-        "dim_feedforward": 512,
-        "dropout": 0.0,
-        "num_layers": depth,
-        "connections": tuple(connections),
-    }
+    settings = TransformerSettings(
+        d_model=d_model, dropout=0.0, num_layers=depth, connections=tuple(connections)
+    )
     net: nn.Module
     if network == "rt":
-        net = ResidualTransformer(N_GLOBAL, N_LOCAL, **kw)
+        net = ResidualTransformer(N_GLOBAL, N_LOCAL, settings)
     elif network == "crest":
-        net = CrossQueryNetwork(N_GLOBAL, N_LOCAL, **kw)
+        net = CrossQueryNetwork(N_GLOBAL, N_LOCAL, settings)
     else:
         raise ValueError(f"network must be 'rt' or 'crest', got {network!r}")
     net.train()

@@ -56,7 +56,6 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 import torch
 from torch import Tensor, nn
 
@@ -183,7 +182,7 @@ def measure(
             out = _measure(trainer, rollouts, draws, seed)
         finally:
             trainer.envs.close()
-            trainer.d.close()
+            trainer.dist.close()
     return {
         "checkpoint": str(path),
         "variant": doc["variant"],
@@ -196,25 +195,28 @@ def measure(
 
 def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str, Any]:
     """``measure``'s collection and scoring with a built trainer (closed by the caller)."""
-    from agents.crest.rl.trainer import Carry, lost_targets
+    from agents.crest.rl.monitors import lost_targets
+    from agents.crest.rl.rollout import Rollouts, first_carry
 
-    policy, storage, n_env = trainer.policy, trainer.storage, trainer.cfg.num_envs
-    obs, _ = trainer.envs.reset(seed=[seed * 100_003 + 1 + i for i in range(n_env)])
-    carry = Carry(
-        obs,
-        policy.initial_state(n_env),
-        torch.ones(n_env, dtype=torch.bool),
-        torch.zeros(n_env, dtype=torch.long),
+    policy, storage, n_env, cfg = trainer.policy, trainer.storage, trainer.cfg.num_envs, trainer.cfg
+    seeds = [seed * 100_003 + 1 + i for i in range(n_env)]
+    carry = first_carry(trainer.envs, policy, seeds, torch.device("cpu"))
+    collector = Rollouts(
+        policy,
+        trainer.envs,
+        storage,
+        gamma=cfg.gamma,
+        gae_lambda=cfg.gae_lambda,
+        timer=trainer.timer,
     )
-    ep = {"ret": np.zeros(n_env), "len": np.zeros(n_env, dtype=np.int64)}
     torch.manual_seed(seed)
     modes: dict[str, dict[str, float]] = {name: {} for name, _, _ in MODES}
     tokens, embeddings = [], []
     by_target: dict[int, deque[float]] = defaultdict(deque)
     for _ in range(rollouts):
-        carry, finished = trainer.collect(carry, ep)  # leaves the policy in eval mode
-        for success, *_, target in finished:
-            by_target[target].append(success)
+        carry, finished = collector.collect(carry)  # leaves the policy in eval mode
+        for f in finished:
+            by_target[f.target].append(f.success)
         assert storage.state0 is not None
         with torch.no_grad():
             tok, emb = policy.visual_pathway(storage.obs)

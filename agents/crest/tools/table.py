@@ -113,7 +113,10 @@ def format_targets(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> str:
 
 
 def _line(label: str, r: Mapping[str, Any]) -> str:
-    cells = [_f(r.get(k)) for k, _ in COLUMNS] + [_f(r.get("dts"), 2), str(r.get("episodes", "-"))]
+    cells = [_num(r.get(k)) for k, _ in COLUMNS] + [
+        _num(r.get("dts"), 2),
+        str(r.get("episodes", "-")),
+    ]
     return f"| {label} | " + " | ".join(cells) + " |"
 
 
@@ -135,7 +138,7 @@ def _common(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> tuple[str, str]:
     )
 
 
-def _f(v: Any, digits: int = 3) -> str:
+def _num(v: Any, digits: int = 3) -> str:
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "-"
     return f"{v:.{digits}f}"

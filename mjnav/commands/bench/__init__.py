@@ -35,7 +35,7 @@ def build_parser(prog: str = "mjnav bench") -> argparse.ArgumentParser:
         description="Measure env steps/s against raw MuJoCo rendering, the observation cache, "
         "vector envs and Miniworld, the loop a user writes (random actions, resets and scene "
         "switches over a split), reset and scene-switch times and the training observations at "
-        "--train-size, on this machine, in one run; check the targets of issue 11.",
+        "--train-size, on this machine, in one run; check the speed targets.",
     )
     ap.add_argument("--size", type=int, default=d.size, help="image side in pixels")
     ap.add_argument("--steps", type=int, default=d.steps, help="steps per measurement and repeat")

@@ -140,41 +140,54 @@ def _fmt(value: float | None, digits: int = 1) -> str:
     return "-" if value is None else f"{value:,.{digits}f}"
 
 
-def format_table(report: dict[str, Any]) -> str:
-    """The report as a plain-text table (what ``mjnav bench`` prints)."""
-    env = report["env_rgb_sps"]
-    t = report["targets"]
-    size, small = report["size"], report.get("train_size", 64)
-    split = report.get("loop_scenes") or "?"
-    if "," in split:
-        split = f"{len(split.split(','))} scenes"
+class _Rows:
+    """The table's rows: a measurement per second and in ms, a ratio, its target and mark."""
 
-    def target(key: str, unit: str = "") -> tuple[str, str]:
+    def __init__(self, targets: dict[str, Any]) -> None:
+        self.t = targets
+
+    def target(self, key: str, unit: str = "") -> tuple[str, str]:
         """The target's text and its ok/MISS mark ('' where the key has no target)."""
-        if key not in t:
+        if key not in self.t:
             return "", ""
-        op, threshold = t[key]["target"].split()
-        met = t[key]["met"]
+        op, threshold = self.t[key]["target"].split()
+        met = self.t[key]["met"]
         return f"{op} {float(threshold):,g}{unit}", "" if met is None else ("ok" if met else "MISS")
 
     def row(
-        name: str, sps: float | None, ratio: str = "", key: str = "", unit: str = "", note: str = ""
+        self,
+        name: str,
+        sps: float | None,
+        ratio: str = "",
+        key: str = "",
+        unit: str = "",
+        note: str = "",
     ) -> str:
         ms = None if not sps else 1e3 / sps
-        goal, flag = target(key, unit) if key else (note, "")
+        goal, flag = self.target(key, unit) if key else (note, "")
         return (
             f"{name:<42} {_fmt(sps):>10} {_fmt(ms, 3):>9}  {ratio:<22} {goal:<16} {flag}".rstrip()
         )
 
-    def ms_row(name: str, ms: float | None, key: str = "", note: str = "") -> str:
-        return row(name, None if not ms else 1e3 / ms, note, key, " ms")
+    def ms_row(self, name: str, ms: float | None, key: str = "", note: str = "") -> str:
+        return self.row(name, None if not ms else 1e3 / ms, note, key, " ms")
 
-    def x(a: float | None, what: str) -> str:
-        return "" if a is None else f"{a:.2f} x {what}"
 
+def _x(a: float | None, what: str) -> str:
+    return "" if a is None else f"{a:.2f} x {what}"
+
+
+def format_table(report: dict[str, Any]) -> str:
+    """The report as a plain-text table (what ``mjnav bench`` prints)."""
+    lines = _header(report) + _measurements(report) + _details(report) + _profile(report)
+    return "\n".join(lines)
+
+
+def _header(report: dict[str, Any]) -> list[str]:
+    size = report["size"]
     phases = report["phases"]
     other = [p["other_cores"] for p in phases.values() if p.get("other_cores") is not None]
-    lines = [
+    return [
         f"mjnav bench: {report['scene']}, {size}x{size}, "
         f"{report['steps']} steps x {report['repeats']} repeats (median), "
         f"{report['cpu_count']} CPUs, GL: {report.get('gl_renderer') or '?'}",
@@ -183,79 +196,88 @@ def format_table(report: dict[str, Any]) -> str:
         " cores while measuring",
         "",
         f"{'measurement':<42} {'per s':>10} {'ms':>9}  {'ratio':<22} {'target':<16}",
-        row("raw mujoco.Renderer, rgb", report["raw_fps"]),
-        row("raw mujoco.Renderer, segmentation", report["raw_seg_fps"]),
-        row(
+    ]
+
+
+def _measurements(report: dict[str, Any]) -> list[str]:
+    r = _Rows(report["targets"])
+    env = report["env_rgb_sps"]
+    size, small = report["size"], report.get("train_size", 64)
+    split = report.get("loop_scenes") or "?"
+    if "," in split:
+        split = f"{len(split.split(','))} scenes"
+    return [
+        r.row("raw mujoco.Renderer, rgb", report["raw_fps"]),
+        r.row("raw mujoco.Renderer, segmentation", report["raw_seg_fps"]),
+        r.row(
             "env rgb",
             env,
-            x(report["step_time_over_raw"], "raw time"),
+            _x(report["step_time_over_raw"], "raw time"),
             "step_time_over_raw",
             " x raw",
         ),
-        row(
+        r.row(
             "env rgb + detections",
             report["env_detections_sps"],
-            x(report["detections_time_over_rgb"], "rgb time"),
+            _x(report["detections_time_over_rgb"], "rgb time"),
             "detections_time_over_rgb",
             " x rgb",
         ),
-        row("env rgb, obs cache warm (hits)", report["cached_sps"], "", "cached_sps", "/s"),
-        row("env rgb, obs cache first pass", report["cached_cold_sps"]),
-        row(f"env rgb, {small} px", report.get("env_rgb64_sps")),
-        row(
+        r.row("env rgb, obs cache warm (hits)", report["cached_sps"], "", "cached_sps", "/s"),
+        r.row("env rgb, obs cache first pass", report["cached_cold_sps"]),
+        r.row(f"env rgb, {small} px", report.get("env_rgb64_sps")),
+        r.row(
             f"env rgb + target + detections, {small} px",
             report.get("train_obs64_sps"),
-            x(ratio(report.get("env_rgb64_sps"), report.get("train_obs64_sps")), "rgb time"),
+            _x(ratio(report.get("env_rgb64_sps"), report.get("train_obs64_sps")), "rgb time"),
             "train_obs64_sps",
             "/s",
         ),
-        row(
+        r.row(
             f"user loop, {split}, {size} px (resets in)",
             report.get("loop_sps"),
-            x(report.get("loop_over_miniworld_oneroom"), "OneRoom"),
+            _x(report.get("loop_over_miniworld_oneroom"), "OneRoom"),
             "loop_over_miniworld_oneroom",
             " x OneRoom",
         ),
-        row(
+        r.row(
             "  the same loop against Miniworld Maze",
             None,
-            x(report.get("loop_over_miniworld_maze"), "Maze"),
+            _x(report.get("loop_over_miniworld_maze"), "Maze"),
             "loop_over_miniworld_maze",
             " x Maze",
         ),
-        row(
-            f"user loop, {split}, {small} px (resets in)",
-            report.get("loop64_sps"),
-        ),
-        ms_row("reset in a compiled scene (median)", report["reset_ms"], "reset_ms"),
-        ms_row(
+        r.row(f"user loop, {split}, {small} px (resets in)", report.get("loop64_sps")),
+        r.ms_row("reset in a compiled scene (median)", report["reset_ms"], "reset_ms"),
+        r.ms_row(
             "reset building a scene not cached (median)",
             report.get("switch_ms"),
             "switch_ms",
             f"first build {_fmt(report.get('switch_cold_ms'))} ms",
         ),
-        row(
-            "make_vec async x2 (total)",
-            report["vec2_sps"],
-            x(report["vec2_over_env"], "env"),
-        ),
-        row("make_vec async x1", report["vec1_sps"], x(ratio(report["vec1_sps"], env), "env")),
-        row(
+        r.row("make_vec async x2 (total)", report["vec2_sps"], _x(report["vec2_over_env"], "env")),
+        r.row("make_vec async x1", report["vec1_sps"], _x(ratio(report["vec1_sps"], env), "env")),
+        r.row(
             "  (x2 ceiling from free CPU)",
             None,
-            x(report.get("vec2_ceiling_over_env"), "env"),
+            _x(report.get("vec2_ceiling_over_env"), "env"),
             note=f"{_fmt(report.get('free_cores_during_vec'), 2)} cores free",
         ),
-        row(
+        r.row(
             "Miniworld OneRoom",
             report["miniworld_oneroom_sps"],
-            x(report["env_over_miniworld_oneroom"], "(env/mw)"),
+            _x(report["env_over_miniworld_oneroom"], "(env/mw)"),
         ),
-        row(
+        r.row(
             "Miniworld Maze",
             report["miniworld_maze_sps"],
-            x(report["env_over_miniworld_maze"], "(env/mw)"),
+            _x(report["env_over_miniworld_maze"], "(env/mw)"),
         ),
+    ]
+
+
+def _details(report: dict[str, Any]) -> list[str]:
+    lines = [
         "",
         f"env rgb step: {_fmt(report.get('env_rgb_cpu_ms'), 3)} ms of CPU (all threads) per "
         f"step, i.e. {_fmt(report.get('env_rgb_cores_busy'), 2)} cores busy while stepping",
@@ -272,7 +294,8 @@ def format_table(report: dict[str, Any]) -> str:
                 f"{_fmt(loop['reset_same_scene_ms'])} ms, another "
                 f"{_fmt(loop['reset_another_scene_ms'])} ms, medians)"
             )
-    lines += [
+    return [
+        *lines,
         f"peak RSS per env: {_fmt(report['rss_mb'])} MB (imports alone "
         f"{_fmt(report['rss_import_mb'])} MB, env {_fmt(report['rss_env_mb'])} MB)",
         f"reset: first {_fmt(report['first_reset_ms'])} ms (scene compile + GL), then median "
@@ -280,16 +303,20 @@ def format_table(report: dict[str, Any]) -> str:
         f"compute_optimal_length (the default) median {_fmt(report['reset_optimal_ms'])} ms "
         f"(max {_fmt(report['reset_optimal_max_ms'])})",
     ]
+
+
+def _profile(report: dict[str, Any]) -> list[str]:
     prof = report.get("profile")
-    if prof:
-        names = list(prof)
-        lines += [
-            "",
-            f"profile of the env step (cProfile, {prof[names[0]]['steps']} steps; its overhead "
-            "inflates the Python parts), ms per step:",
-            f"  {'part':<66}" + "".join(f"{n:>12}" for n in names),
-        ]
-        for i, r in enumerate(prof[names[0]]["rows"]):
-            cells = "".join(f"{prof[n]['rows'][i]['ms_per_step']:>12.3f}" for n in names)
-            lines.append(f"  {r['part']:<66}{cells}")
-    return "\n".join(lines)
+    if not prof:
+        return []
+    names = list(prof)
+    lines = [
+        "",
+        f"profile of the env step (cProfile, {prof[names[0]]['steps']} steps; its overhead "
+        "inflates the Python parts), ms per step:",
+        f"  {'part':<66}" + "".join(f"{n:>12}" for n in names),
+    ]
+    for i, r in enumerate(prof[names[0]]["rows"]):
+        cells = "".join(f"{prof[n]['rows'][i]['ms_per_step']:>12.3f}" for n in names)
+        lines.append(f"  {r['part']:<66}{cells}")
+    return lines

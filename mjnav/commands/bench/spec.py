@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import resource
 import statistics
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -20,8 +22,9 @@ MINIWORLD_ENVS = {
     "miniworld_oneroom_sps": "MiniWorld-OneRoom-v0",
     "miniworld_maze_sps": "MiniWorld-Maze-v0",
 }
-#: The targets of issue 11, each checked on figures from one run: (key, description, comparison,
-#: threshold). Ratios rather than absolute figures where the machine's load moves both sides.
+#: The speed targets (docs/performance.md), each checked on figures from one run: (key,
+#: description, comparison, threshold). Ratios rather than absolute figures where the
+#: machine's load moves both sides.
 TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("loop_over_miniworld_oneroom", "user loop / Miniworld-OneRoom steps/s", ">=", 1.2),
     ("loop_over_miniworld_maze", "user loop / Miniworld-Maze steps/s", ">=", 2.0),
@@ -97,3 +100,9 @@ def median(values: Sequence[float]) -> float | None:
 def ratio(a: float | None, b: float | None) -> float | None:
     """``a / b``, None when either is missing or `b` is zero."""
     return a / b if a is not None and b else None
+
+
+def max_rss_mb() -> float:
+    """This process's peak resident memory in MB (ru_maxrss is in kB on Linux, bytes on macOS)."""
+    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return kb / (1024 * 1024) if sys.platform == "darwin" else kb / 1024

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -17,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from mjnav import ENV_ID
+from mjnav.commands.bench.miniworld import worker_miniworld
 from mjnav.commands.bench.probes import (
     RawRenderer,
     count_hits,
@@ -27,12 +27,12 @@ from mjnav.commands.bench.probes import (
 )
 from mjnav.commands.bench.spec import (
     CACHE_WARM_PASSES,
-    MINIWORLD_ENVS,
     WARMUP_SEED_OFFSET,
     WARMUP_STEPS,
     BenchSpec,
     action_sequence,
     loop_scenes,
+    max_rss_mb,
     median,
 )
 
@@ -73,15 +73,7 @@ def _worker_main(spec: BenchSpec) -> dict[str, Any]:
     # The cache's contents are simulated alongside (an LRU this large never evicts); the
     # warm-up below starts from the pose the reset above put in the cache.
     seen: set = set()
-    # Warm-up (untimed, from another start): first frames of each GL context, lazy imports.
-    warmup = actions[:WARMUP_STEPS]
-    for name, env in envs.items():
-        run = run_env(env, warmup, spec.seed + WARMUP_SEED_OFFSET)
-        if name == "rgb":
-            raw.fps(run.poses)
-            raw.fps(run.poses, segmentation=True)
-        elif name == "cached":
-            count_hits(run.visits, seen)
+    _warm_up(envs, raw, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET, seen)
     cache_passes: list[dict[str, Any]] = []
     raw_matches_env = None
     for r in range(spec.repeats):
@@ -96,25 +88,10 @@ def _worker_main(spec: BenchSpec) -> dict[str, Any]:
             raw_matches_env = bool(np.array_equal(sim.render()["rgb"], raw.render(run.poses[-1])))
         run = run_env(envs["detections"], actions, seed)
         samples["env_detections_sps"].append(len(actions) / run.seconds)
-        cold = run_env(envs["cached"], actions, seed)
-        hits, misses = count_hits(cold.visits, seen)
-        samples["cached_cold_sps"].append(len(actions) / cold.seconds)
-        warm_seconds, warm_hits, warm_misses = 0.0, 0, 0
-        for _ in range(CACHE_WARM_PASSES):
-            warm = run_env(envs["cached"], actions, seed)
-            h, m = count_hits(warm.visits, seen)
-            warm_seconds += warm.seconds
-            warm_hits, warm_misses = warm_hits + h, warm_misses + m
-        samples["cached_sps"].append(CACHE_WARM_PASSES * len(actions) / warm_seconds)
-        cache_passes.append(
-            {
-                "seed": seed,
-                "first_pass_hits": hits,
-                "first_pass_misses": misses,
-                "warm_pass_hits": warm_hits,
-                "warm_pass_misses": warm_misses,
-            }
-        )
+        cold_sps, warm_sps, passes = _cache_passes(envs["cached"], actions, seed, seen)
+        samples["cached_cold_sps"].append(cold_sps)
+        samples["cached_sps"].append(warm_sps)
+        cache_passes.append(passes)
     out: dict[str, Any] = {k: median(v) for k, v in samples.items()}
     out["samples"] = {k: [round(x, 2) for x in v] for k, v in samples.items()}
     out["raw_matches_env"] = raw_matches_env
@@ -135,6 +112,44 @@ def _worker_main(spec: BenchSpec) -> dict[str, Any]:
         env.close()
     out.update(_reset_times(spec))
     return out
+
+
+def _warm_up(envs: dict[str, Any], raw: Any, warmup: Sequence[int], seed: int, seen: set) -> None:
+    """Untimed runs from another start: first frames of each GL context, lazy imports."""
+    for name, env in envs.items():
+        run = run_env(env, warmup, seed)
+        if name == "rgb":
+            raw.fps(run.poses)
+            raw.fps(run.poses, segmentation=True)
+        elif name == "cached":
+            count_hits(run.visits, seen)
+
+
+def _cache_passes(
+    env: Any, actions: Sequence[int], seed: int, seen: set
+) -> tuple[float, float, dict[str, Any]]:
+    """The cached env's first pass and ``CACHE_WARM_PASSES`` warm ones over ``actions``: their
+    steps/s and the hits and misses of each (``seen`` simulates the cache's contents)."""
+    cold = run_env(env, actions, seed)
+    hits, misses = count_hits(cold.visits, seen)
+    warm_seconds, warm_hits, warm_misses = 0.0, 0, 0
+    for _ in range(CACHE_WARM_PASSES):
+        warm = run_env(env, actions, seed)
+        h, m = count_hits(warm.visits, seen)
+        warm_seconds += warm.seconds
+        warm_hits, warm_misses = warm_hits + h, warm_misses + m
+    passes = {
+        "seed": seed,
+        "first_pass_hits": hits,
+        "first_pass_misses": misses,
+        "warm_pass_hits": warm_hits,
+        "warm_pass_misses": warm_misses,
+    }
+    return (
+        len(actions) / cold.seconds,
+        CACHE_WARM_PASSES * len(actions) / warm_seconds,
+        passes,
+    )
 
 
 def _reset_times(spec: BenchSpec) -> dict[str, float | None]:
@@ -323,11 +338,6 @@ def _worker_vec(spec: BenchSpec) -> dict[str, Any]:
     }
 
 
-def _max_rss_mb() -> float:
-    kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return kb / (1024 * 1024) if sys.platform == "darwin" else kb / 1024
-
-
 def _worker_rss(spec: BenchSpec) -> dict[str, Any]:
     """Peak RSS of a fresh process that builds one env and steps it, and of its imports alone."""
     import dm_control.mujoco  # noqa: F401
@@ -337,54 +347,12 @@ def _worker_rss(spec: BenchSpec) -> dict[str, Any]:
     import mjnav.env
     import mjnav.sim  # noqa: F401
 
-    base = _max_rss_mb()
+    base = max_rss_mb()
     env = gym.make(ENV_ID, **env_kwargs(spec, ("rgb", "target")))
     run_env(env, action_sequence(spec.steps, spec.seed), spec.seed)
-    peak = _max_rss_mb()
+    peak = max_rss_mb()
     env.close()
     return {"rss_mb": peak, "rss_import_mb": base, "rss_env_mb": peak - base}
-
-
-def _worker_miniworld(spec: BenchSpec) -> dict[str, Any]:
-    """Miniworld's OneRoom and Maze at the same resolution, headless through pyglet's EGL."""
-    import pyglet
-
-    # Headless EGL (pyglet >= 1.4); must be set before miniworld imports pyglet.gl.
-    pyglet.options["headless"] = True
-    import gymnasium as gym
-    import miniworld
-
-    out: dict[str, Any] = {
-        "miniworld_version": getattr(miniworld, "__version__", None),
-        "pyglet_version": pyglet.version,
-        "miniworld_headless": 'pyglet.options["headless"] = True',
-        "samples": {},
-    }
-    for key, env_id in MINIWORLD_ENVS.items():
-        env = gym.make(env_id, obs_width=spec.size, obs_height=spec.size)
-        actions = action_sequence(spec.steps, spec.seed, int(env.action_space.n))
-        _run_miniworld(env, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
-        rates = []
-        for r in range(spec.repeats):
-            rates.append(len(actions) / _run_miniworld(env, actions, spec.seed + r))
-        if key == "miniworld_oneroom_sps":
-            out["miniworld_oneroom_rss_mb"] = _max_rss_mb()
-        env.close()
-        out[key] = median(rates)
-        out["samples"][key] = rates
-    return out
-
-
-def _run_miniworld(env: Any, actions: Sequence[int], seed: int) -> float:
-    env.reset(seed=seed)
-    seconds = 0.0
-    for a in actions:
-        t0 = time.perf_counter()
-        _, _, terminated, truncated, _ = env.step(a)
-        seconds += time.perf_counter() - t0
-        if terminated or truncated:
-            env.reset()
-    return seconds
 
 
 WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
@@ -392,7 +360,7 @@ WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
     "loop": _worker_loop,
     "vec": _worker_vec,
     "rss": _worker_rss,
-    "miniworld": _worker_miniworld,
+    "miniworld": worker_miniworld,
 }
 
 

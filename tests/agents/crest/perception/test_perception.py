@@ -1,0 +1,245 @@
+"""agents.crest.perception: the dataset, the detector's layout and file, its training and resume,
+its scores on known cases, the fast post-processing (in the env and the trainer:
+test_from_pixels.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from testpaths import REPO
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("pycocotools")
+
+import gymnasium as gym  # noqa: E402
+
+import mjnav  # noqa: E402
+from agents.crest.model.factory import make_policy  # noqa: E402
+from agents.crest.perception import (  # noqa: E402
+    Detector,
+    DetectorConfig,
+    DetectorNet,
+    dataset,
+)
+from agents.crest.perception import evaluate as det_eval  # noqa: E402
+from agents.crest.perception import train as det_train  # noqa: E402
+from agents.crest.perception.detector import rows_from_probs  # noqa: E402
+from mjnav.observations import detections as gt_detections  # noqa: E402
+
+ROOT = REPO
+SHIPPED = ROOT / "models" / "perception" / "detector64.pt"
+
+
+def _detector(size: int = 32, seed: int = 0) -> Detector:
+    torch.manual_seed(seed)
+    return Detector(DetectorNet(DetectorConfig(image_size=size)))
+
+
+@pytest.fixture(scope="module")
+def frames() -> dict:
+    return dataset.generate(
+        "val", frames_per_scene=6, size=32, scenes=["kitchen_21"], seed=3, progress=False
+    )
+
+
+def test_dataset_is_deterministic_and_its_labels_agree(frames, tmp_path):
+    again = dataset.generate(
+        "val", frames_per_scene=6, size=32, scenes=["kitchen_21"], seed=3, progress=False
+    )
+    for key in dataset.ARRAYS:
+        np.testing.assert_array_equal(frames[key], again[key], err_msg=key)
+    assert frames["rgb"].shape == (6, 32, 32, 3) and frames["rgb"].dtype == np.uint8
+    assert frames["visible"].shape == (6, 22) and frames["depth"].dtype == np.float16
+    other = dataset.generate(
+        "val", frames_per_scene=6, size=32, scenes=["kitchen_21"], seed=4, progress=False
+    )
+    assert not np.array_equal(frames["pose"], other["pose"])
+    # Every heading and horizon is on the action grid; every frame's labels agree.
+    assert set(np.unique(frames["pose"][:, 3])) <= {-30.0, 0.0, 30.0, 60.0}
+    assert np.all(frames["pose"][:, 2] % 45 == 0)
+    for i in range(6):
+        inst, seg = frames["instance"][i], frames["segmentation"][i]
+        assert np.array_equal(inst < 0, seg < 0)
+        cats = {int(c) for c in np.unique(seg) if c >= 0}
+        assert cats == set(np.flatnonzero(frames["detections"][i, :, 0]).tolist())
+    path = tmp_path / "val.npz"
+    dataset.save(path, frames)
+    back = dataset.load(path)
+    np.testing.assert_array_equal(back["segmentation"], frames["segmentation"])
+    assert int(back["size"]) == 32 and list(back["scenes"]) == ["kitchen_21"]
+
+
+def test_dataset_bad_input_is_refused_clearly(tmp_path):
+    with pytest.raises(ValueError, match="split must be one of"):
+        dataset.generate("training")
+    with pytest.raises(ValueError, match="not in the val split"):
+        dataset.generate("val", scenes=["kitchen_01"], progress=False)
+    with pytest.raises(FileNotFoundError, match=r"python -m agents\.crest\.perception\.dataset"):
+        dataset.load(tmp_path / "nope.npz")
+
+
+def test_rows_follow_the_ground_truth_layout_for_the_largest_region():
+    h = w = 16
+    label = np.full((h, w), 22)
+    label[1:4, 1:6] = 3  # the larger region of category 3
+    label[10:12, 10:12] = 3  # a smaller one, elsewhere
+    label[6:9, 12:15] = 5
+    probs = np.full((1, 23, h, w), 0.01)
+    probs[0, label, np.arange(h)[:, None], np.arange(w)[None, :]] = 0.8
+    probs[0, 3, 1, 1] = 0.6  # the score is the mean probability over the chosen region
+    rows, regions = rows_from_probs(probs)
+    # The same frame as instances through the env's own ground-truth detector.
+    inst = np.full((h, w), -1)
+    inst[1:4, 1:6], inst[10:12, 10:12], inst[6:9, 12:15] = 0, 1, 2
+    gt = gt_detections(inst, np.array([3, 3, 5]))
+    np.testing.assert_allclose(rows[0, :, 1:], gt[:, 1:], atol=1e-6)
+    assert rows[0, 3, 0] == pytest.approx((14 * 0.8 + 0.6) / 15, abs=1e-6)
+    assert rows[0, 5, 0] == pytest.approx(0.8) and rows[0, 0, 0] == 0.0
+    assert regions[0, 3].sum() == 15 and not regions[0, 3, 10, 10]
+
+
+def test_detector_api_shapes_determinism_and_file_round_trip(tmp_path):
+    det = _detector()
+    rgb = np.random.default_rng(0).integers(0, 256, (3, 32, 32, 3), dtype=np.uint8)
+    rows, feats = det.predict(rgb)
+    assert rows.shape == (3, 22, 6) and rows.dtype == np.float32
+    assert feats.shape == (3, 22, det.appearance_dim) and feats.dtype == np.float32
+    np.testing.assert_array_equal(det(rgb), rows)
+    np.testing.assert_array_equal(det.features(rgb), feats)
+    assert np.all(feats[rows[:, :, 0] == 0] == 0)  # no row, no appearance vector
+    assert np.all((rows >= 0) & (rows <= 1))
+    # Other image sizes are resized to the detector's.
+    assert det(np.repeat(np.repeat(rgb, 2, 1), 2, 2)).shape == (3, 22, 6)
+    path = det.save(tmp_path / "det.pt")
+    doc = torch.load(path, weights_only=True)  # weights and config only
+    assert doc["format"] == "mjnav-detector" and "optimizer" not in doc
+    back = Detector.load(path)
+    np.testing.assert_array_equal(back(rgb), rows)
+    with pytest.raises(ValueError, match=r"uint8 \[N, H, W, 3\]"):
+        det(rgb[0])
+    (tmp_path / "junk.pt").write_bytes(b"not a detector")
+    with pytest.raises(ValueError, match="not a readable detector file"):
+        Detector.load(tmp_path / "junk.pt")
+    with pytest.raises(FileNotFoundError, match=r"perception\.train"):
+        Detector.load(tmp_path / "missing.pt")
+
+
+def test_backbone_weights_load_into_the_agents_light_cnn(tmp_path):
+    det = _detector()
+    path = tmp_path / "backbone.pt"
+    torch.save(det.backbone_state_dict(), path)
+    env_space = mjnav.observations.observation_space(("rgb", "target", "detections"), 32)
+    policy = make_policy(
+        "crest",
+        env_space,
+        gym.spaces.Discrete(6),
+        backbone="light",
+        backbone_weights=str(path),
+        d_model=32,
+        nhead=2,
+        dim_feedforward=32,
+        lstm_hidden=32,
+        num_layers=1,
+    )
+    cnn = policy.encoder.global_feature.backbone
+    for k, v in det.backbone_state_dict().items():
+        assert torch.equal(cnn.state_dict()[k], v), k
+
+
+def test_detector_training_writes_a_loadable_file_and_resumes(tmp_path, frames, monkeypatch):
+    data = tmp_path / "data"
+    dataset.save(data / "train.npz", frames)
+    dataset.save(data / "val.npz", frames)
+    work, out = tmp_path / "work", tmp_path / "det.pt"
+    kw = {"epochs": 2, "batch_size": 4, "threads": 1, "work": work, "progress": False}
+    real_val_loss, calls = det_train.val_loss, []
+
+    def interrupted_in_epoch_2(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real_val_loss(*args, **kwargs)
+
+    monkeypatch.setattr(det_train, "val_loss", interrupted_in_epoch_2)
+    with pytest.raises(KeyboardInterrupt):
+        det_train.train(data, out, **kw)
+    assert not out.exists() and (work / "log.jsonl").read_text().count("\n") == 1
+    monkeypatch.setattr(det_train, "val_loss", real_val_loss)
+    with pytest.raises(ValueError, match="give the same values"):
+        det_train.train(data, out, **{**kw, "epochs": 3}, resume=True)
+    det = det_train.train(data, out, **kw, resume=True)
+    assert (work / "log.jsonl").read_text().count("\n") == 2  # epoch 2 only, after epoch 1
+    back = Detector.load(out)
+    assert back.meta["train_frames"] == 6 and back.config.image_size == 32
+    for k, v in det.net.state_dict().items():
+        assert torch.equal(back.net.state_dict()[k], v), k
+    # The interrupted and resumed run ends where one uninterrupted run ends.
+    whole = det_train.train(data, tmp_path / "whole.pt", **{**kw, "work": tmp_path / "w2"})
+    for k, v in whole.net.state_dict().items():
+        assert torch.equal(det.net.state_dict()[k], v), k
+
+
+def test_average_precision_and_objectnav_rates_on_known_cases(frames):
+    gt = frames["detections"]
+    m, per = det_eval.average_precision(gt, gt, 32)
+    assert m == pytest.approx(1.0) and set(per) == set(np.flatnonzero(gt[:, :, 0].any(0)))
+    assert det_eval.average_precision(np.zeros_like(gt), gt, 32)[0] == 0.0
+    rates = det_eval.objectnav_rates(gt, frames["visible"], frames["segmentation"])
+    assert rates["false_detection_rate"] == 0.0  # the ground truth never reports an absent one
+    flooded = gt.copy()
+    flooded[:, :, 0] = 1.0
+    assert (
+        det_eval.objectnav_rates(flooded, frames["visible"], frames["segmentation"])[
+            "false_detection_rate"
+        ]
+        == 1.0
+    )
+
+
+def test_near_target_frames_are_deterministic_and_see_more_targets():
+    kw = {"frames_per_scene": 12, "size": 32, "scenes": ["bedroom_21"], "seed": 5}
+    near = dataset.generate("val", near=1.0, progress=False, **kw)
+    again = dataset.generate("val", near=1.0, progress=False, **kw)
+    uniform = dataset.generate("val", progress=False, **kw)
+    np.testing.assert_array_equal(near["rgb"], again["rgb"])
+    assert float(near["near"]) == 1.0 and float(uniform["near"]) == 0.0
+    assert near["visible"].sum() > uniform["visible"].sum()
+    with pytest.raises(ValueError, match="near must be a fraction"):
+        dataset.generate("val", near=1.5, progress=False, **kw)
+
+
+def test_breakdown_per_category_and_by_size(frames):
+    gt, vis, seg = frames["detections"], frames["visible"], frames["segmentation"]
+    per, sizes = det_eval.breakdown(gt, vis, seg)
+    assert sum(b["pairs"] for b in sizes) == int(vis.sum())
+    assert sum(v["visible_pairs"] for v in per.values()) == int(vis.sum())
+    for row in per.values():  # the ground truth finds every category it sees, and no other
+        assert row["false_detection_rate"] in (None, 0.0)
+    silent = np.zeros_like(gt)
+    per0, sizes0 = det_eval.breakdown(silent, vis, seg)
+    assert all(b["recall"] in (None, 0.0) for b in sizes0)
+    assert all(v["recall_at_success"] in (None, 0.0) for v in per0.values())
+
+
+def test_the_fast_post_processing_matches_the_softmax_everywhere_path(frames):
+    """``predict`` computes the softmax only on detected regions; its rows and appearance
+    vectors equal those of the full softmax (``rows_from_probs``) up to float rounding."""
+    import torch.nn.functional as F
+
+    det = _detector()
+    rgb = frames["rgb"]
+    with torch.inference_mode():
+        probs, appearance = det.probabilities(rgb)
+    rows0, regions = rows_from_probs(probs.numpy())
+    n, c = rows0.shape[:2]
+    reg = torch.from_numpy(regions).float()
+    h, w = appearance.shape[-2:]
+    reg = F.adaptive_avg_pool2d(reg.view(n * c, 1, *reg.shape[-2:]), (h, w)).view(n, c, -1)
+    mass = reg.sum(-1, keepdim=True)
+    feats0 = torch.bmm(reg, appearance.flatten(2).transpose(1, 2)) / mass.clamp_min(1e-6)
+    feats0 = (feats0 * (mass > 0)).numpy()
+    rows1, feats1 = det.predict(rgb)
+    assert (rows0[..., 0] > 0).sum() > 0  # a random detector reports plenty
+    np.testing.assert_array_equal(rows1[..., 1:], rows0[..., 1:])
+    np.testing.assert_allclose(rows1[..., 0], rows0[..., 0], atol=1e-6)
+    np.testing.assert_allclose(feats1, feats0, atol=1e-5)
