@@ -10,6 +10,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from mjnav import _model_cache
 from mjnav._cache import LRU
 from mjnav._dm import GL_HELP, _render, engine, mjcf, wrapper
 from mjnav.scenes import Scene
@@ -37,15 +38,27 @@ _MODELS: LRU[tuple, mujoco.MjModel] = LRU(256)
 
 
 def _compile(scene: Scene) -> mujoco.MjModel:
+    """The scene's compiled model. Its dm_control MJCF tree (about 8 MB) is let go afterwards:
+    a kept scene needs only the model, and ``Scene.mjcf`` composes it again if asked."""
     physics = mjcf.Physics.from_mjcf_model(scene.mjcf)
     model = copy.copy(physics.model.ptr)
     physics.free()
+    scene.__dict__.pop("mjcf", None)
+    return model
+
+
+def _load_or_compile(scene: Scene) -> mujoco.MjModel:
+    """The model from the disk cache (``mjnav._model_cache``), else compiled and stored."""
+    model = _model_cache.load(scene.key)
+    if model is None:
+        model = _compile(scene)
+        _model_cache.store(scene.key, model)
     return model
 
 
 def compiled_physics(scene: Scene) -> engine.Physics:
-    """A fresh Physics of `scene`, compiled once per recipe and process, then copied."""
-    model = _MODELS.get_or_make(scene.key, lambda: _compile(scene))
+    """A fresh Physics of `scene`, compiled once per recipe (and machine), then copied."""
+    model = _MODELS.get_or_make(scene.key, lambda: _load_or_compile(scene))
     return engine.Physics.from_model(wrapper.MjModel(copy.copy(model)))
 
 

@@ -11,6 +11,14 @@ from mjnav.observations import OBSERVATION_KEYS
 ENV_ID = "mjnav/ObjectNav-v0"
 
 
+def scene_memory_mb(render_size: int) -> float:
+    """What a kept scene costs in resident memory, in MB: its compiled model, data and dm_control
+    wrapper (~3 MB), its rendering context and scene buffers (~2.4 MB) and its readback and
+    offscreen buffers at the render size (32 bytes a pixel, all told). Measured: 5.3 MB at 64 px
+    and 6.0 MB at 224 px per scene kept (docs/performance.md, "Scene switches")."""
+    return 4.5 + 32 * render_size**2 / 2**20
+
+
 @dataclass(frozen=True, kw_only=True)
 class ObjectNavConfig:
     """Settings of an ``ENV_ID`` env; every field is a keyword of ``gymnasium.make``."""
@@ -38,8 +46,12 @@ class ObjectNavConfig:
     costs a ray cast and a geodesic look-up per step (and the scene's distance field once per
     target category), which a training loop that never reads it can skip. With False, end
     episodes with ``step_limit``: a ``TimeLimit`` wrapper ends them where the env cannot see."""
-    scene_cache_size: int = 4
-    """How many compiled scenes (each with its own GL context) an env keeps alive."""
+    scene_cache_size: int | None = None
+    """How many compiled scenes an env keeps ready (a reset into a kept one costs what a reset
+    in the same scene costs); None sizes it by memory: as many as ``scene_cache_mb`` holds at
+    ``scene_memory_mb(render_size)`` each (about 170 at 224 px, every catalogue room)."""
+    scene_cache_mb: float = 1024.0
+    """The memory budget of the kept scenes when ``scene_cache_size`` is None."""
     obs_cache_size: int = 0
     """Rendered observations kept per env in an LRU keyed by the exact (scene, pose); 0 turns it
     off. Observations are a pure function of scene and pose, so outputs are identical with and
@@ -64,15 +76,24 @@ class ObjectNavConfig:
             raise ValueError(
                 f"distance_every_step must be True or False, got {self.distance_every_step!r}"
             )
-        if not isinstance(self.scene_cache_size, int) or self.scene_cache_size < 1:
-            raise ValueError(
-                f"scene_cache_size must be a positive int, got {self.scene_cache_size!r}"
-            )
+        size = self.scene_cache_size
+        if size is not None and (isinstance(size, bool) or not isinstance(size, int) or size < 1):
+            raise ValueError(f"scene_cache_size must be a positive int or None, got {size!r}")
+        mb = self.scene_cache_mb
+        if isinstance(mb, bool) or not isinstance(mb, int | float) or not mb > 0:
+            raise ValueError(f"scene_cache_mb must be a positive number of MB, got {mb!r}")
         if not isinstance(self.obs_cache_size, int) or self.obs_cache_size < 0:
             raise ValueError(f"obs_cache_size must be an int >= 0, got {self.obs_cache_size!r}")
         scenes = self.scenes if isinstance(self.scenes, str) else tuple(self.scenes)
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "_names", resolve_scenes(scenes))
+
+    @property
+    def scenes_kept(self) -> int:
+        """How many compiled scenes the env keeps (``scene_cache_size`` or by memory)."""
+        if self.scene_cache_size is not None:
+            return self.scene_cache_size
+        return max(1, int(self.scene_cache_mb // scene_memory_mb(self.render_size)))
 
     @property
     def scene_names(self) -> tuple[str, ...]:

@@ -20,7 +20,7 @@ from mjnav.rules import DEFAULT_MAX_STEPS, Action, LatticePose
 class World:
     """One scene as the env uses it: ``scene`` (layout and MJCF), ``sim`` (compiled model,
     camera, rays), ``nav`` (lattice, geodesics, shortest paths) and ``sensors`` (observations).
-    Envs build them lazily and keep a few (``scene_cache_size``)."""
+    Envs build them lazily and keep as many as ``ObjectNavConfig.scenes_kept``."""
 
     def __init__(self, name: str, size: int):
         from mjnav.scenes import build
@@ -107,7 +107,7 @@ class ObjectNavEnv(gym.Env):
 
     def _new_caches(self) -> None:
         # A compiled scene pushed out frees its GL context now, not at GC.
-        self._worlds: LRU[str, World] = LRU(self.config.scene_cache_size, World.close)
+        self._worlds: LRU[str, World] = LRU(self.config.scenes_kept, lambda w: w.close())
         self._obs_cache: LRU[tuple, dict[str, np.ndarray]] = LRU(max(1, self.config.obs_cache_size))
 
     def _get_world(self, name: str) -> World:

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from mjnav import rules
+from mjnav._cache import LRU
 from mjnav._dm import mjcf
 from mjnav.geometry import wall_boxes
 from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
@@ -308,10 +309,16 @@ def build_from_layout(layout: Layout, *, key: tuple[str, int | None] | None = No
     return Scene(name=layout.name, kind=layout.kind, layout=layout, objects=tuple(objects), key=key)
 
 
+#: Built scenes per recipe: planning a room (about 20 ms) happens once per process.
+_SCENES: LRU[tuple[str, int | None], Scene] = LRU(512)
+
+
 def build(name: str, *, attempt: int | None = None) -> Scene:
-    """Build scene `name` (e.g. ``"kitchen_07"``).
+    """Build scene `name` (e.g. ``"kitchen_07"``); the same recipe gives the same (shared)
+    ``Scene`` object in a process.
 
     Raises:
         ValueError: if the name is not one of ``mjnav.catalog.scene_names()``.
     """
-    return build_from_layout(plan(name, attempt), key=(name, attempt))
+    key = (name, attempt)
+    return _SCENES.get_or_make(key, lambda: build_from_layout(plan(name, attempt), key=key))

@@ -78,9 +78,11 @@ class Simulator:
         self.size = size
         self.physics = compiled_physics(scene)
         self.model, self.data = self.physics.model.ptr, self.physics.data.ptr
-        # The offscreen buffer must hold the largest image asked for (GL contexts are made later).
+        # The offscreen buffer holds the ego image (GL contexts are made later); a larger image
+        # (a top-down map) grows it when first asked for (``_camera``). A buffer of the scene's
+        # own 1024 x 1024 would cost every kept scene about 8 MB more at 224 px.
         vis = self.model.vis.global_
-        vis.offwidth, vis.offheight = max(vis.offwidth, size), max(vis.offheight, size)
+        vis.offwidth = vis.offheight = size
         mujoco.mj_kinematics(self.model, self.data)
         m = self.model
         self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
@@ -250,9 +252,22 @@ class Simulator:
         key = (which, size)
         cam = self._cameras.get(key)
         if cam is None:
+            vis = self.model.vis.global_
+            if size > min(vis.offwidth, vis.offheight):
+                vis.offwidth = vis.offheight = max(vis.offwidth, vis.offheight, size)
+                if self.physics._contexts is not None:  # the buffer exists: grow it
+                    with self.physics.contexts.gl.make_current() as gl:
+                        gl.call(self._resize_offscreen)
             cam_id = self._ego_id if which == "ego" else self._map_id
             cam = self._cameras[key] = new_camera(self.physics, size, cam_id)
         return cam
+
+    def _resize_offscreen(self) -> None:
+        """On the GL thread: this scene's offscreen buffer to the model's offwidth x offheight."""
+        ctx = self.physics.contexts
+        make_current(ctx.gl)
+        vis = self.model.vis.global_
+        mujoco.mjr_resizeOffscreen(vis.offwidth, vis.offheight, ctx.mujoco.ptr)
 
     def set_pose(self, pose: Pose) -> None:
         """Put the egocentric camera at the agent's eye with the pose's heading and horizon."""

@@ -10,6 +10,12 @@ from __future__ import annotations
 import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+# The compiled-model disk cache of this run, empty at its start: a test never reads a model that
+# an earlier run or another checkout stored (subprocesses inherit it).
+if "MJNAV_CACHE_DIR" not in os.environ:
+    import tempfile
+
+    os.environ["MJNAV_CACHE_DIR"] = tempfile.mkdtemp(prefix="mjnav-test-cache-")
 
 import pytest
 from ci import import_or_fail, in_ci

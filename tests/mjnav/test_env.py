@@ -234,3 +234,28 @@ def test_scene_cache_evicts_and_rebuilds():
         assert len(env.unwrapped._worlds) == 1
     assert len(seen) >= 2
     env.close()
+
+
+def test_the_default_scene_cache_is_sized_by_memory(monkeypatch):
+    """With ``scene_cache_size=None`` (the default) an env keeps as many compiled scenes as
+    ``scene_cache_mb`` holds, every catalogue room at 224 px; a kept scene is never built again."""
+    from mjnav import env as env_module
+    from mjnav.config import ObjectNavConfig, scene_memory_mb
+
+    cfg = ObjectNavConfig(render_size=224)
+    assert cfg.scene_cache_size is None and cfg.scenes_kept == int(1024 // scene_memory_mb(224))
+    assert cfg.scenes_kept >= 120
+    assert ObjectNavConfig(scene_cache_mb=60).scenes_kept == int(60 // scene_memory_mb(224))
+    assert ObjectNavConfig(scene_cache_size=3).scenes_kept == 3
+    for bad in ({"scene_cache_mb": 0}, {"scene_cache_mb": "1G"}, {"scene_cache_size": 0}):
+        with pytest.raises(ValueError, match="scene_cache"):
+            ObjectNavConfig(**bad)
+    built = []
+    real = env_module.World
+    monkeypatch.setattr(env_module, "World", lambda n, s: built.append(n) or real(n, s))
+    names = ["bathroom_01", "bathroom_02", "bathroom_03", "bathroom_04", "bathroom_05"]
+    env = make(scenes=names, observations=("target",), compute_optimal_length=False)
+    for name in names * 2:
+        env.reset(seed=0, options={"scene": name})
+    assert built == names  # the second round found all five kept
+    env.close()

@@ -258,3 +258,41 @@ def test_one_field_of_view_constant_moves_image_visibility_and_viewer(monkeypatc
     assert matrices and all(
         m[0, 0] == pytest.approx(16 / math.tan(math.radians(30))) for m in matrices
     )
+
+
+def test_a_model_from_the_disk_cache_is_the_compiled_one(tmp_path, monkeypatch):
+    """A stored ``.mjb`` loads into the very model the compiler made (every array equal, the
+    same frames); an unreadable file is compiled again and replaced; an empty
+    ``MJNAV_CACHE_DIR`` turns the cache off; a changed rule value reads another folder."""
+    from mjnav import _gl, _model_cache, rules
+
+    monkeypatch.setenv("MJNAV_CACHE_DIR", str(tmp_path))
+    scene = build("bathroom_07")
+    compiled = _gl._load_or_compile(scene)
+    stored = list(tmp_path.rglob("*.mjb"))
+    assert len(stored) == 1 and stored[0].name == "bathroom_07-None.mjb"
+    loaded = _model_cache.load(scene.key)
+    for name in dir(compiled):
+        a = getattr(compiled, name, None)
+        if isinstance(a, np.ndarray) and not name.startswith("_"):
+            np.testing.assert_array_equal(a, getattr(loaded, name), err_msg=name)
+    frames = []
+    for model in (compiled, loaded):
+        monkeypatch.setattr(_gl, "_MODELS", _gl.LRU(4))
+        _gl._MODELS.put(scene.key, model)
+        sim = Simulator(scene, size=32)
+        sim.set_pose(Pose(1.0, 1.0, 45.0, 30.0))
+        frames.append(sim.render(rgb=True, depth=True, segmentation=True))
+        sim.close()
+    for key in frames[0]:
+        np.testing.assert_array_equal(frames[0][key], frames[1][key])
+
+    stored[0].write_bytes(b"not a model")
+    assert _model_cache.load(scene.key) is None
+    _gl._load_or_compile(scene)
+    assert _model_cache.load(scene.key) is not None  # replaced
+    before = _model_cache.fingerprint()
+    monkeypatch.setattr(rules, "FOV_Y_DEG", 60)
+    assert _model_cache.fingerprint() != before
+    monkeypatch.setenv("MJNAV_CACHE_DIR", "")
+    assert _model_cache.cache_dir() is None and _model_cache.load(scene.key) is None

@@ -62,7 +62,7 @@ def _make_env(
     scenes: Any,
     render_size: int,
     max_steps: int | None,
-    cache: int,
+    cache: int | None,
     worker: bool = True,
     perception: str = "gt",
     index: int = 0,
@@ -127,9 +127,9 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     from mjnav import Action
     from mjnav.observations import observation_space
 
-    # Keep every training scene compiled when there are few (the quick preset): a scene switch
-    # costs ~0.2 s; with the full 80 scenes the env's default LRU of 4 applies.
-    cache = len(scene_names) if len(scene_names) <= 8 else 4
+    # Every training scene stays compiled when there are few (the quick preset); with more, the
+    # env's own cache, sized by memory, keeps what fits.
+    cache = len(scene_names) if len(scene_names) <= 8 else None
     detector = load_perception(cfg.perception)
     # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
     path, sha = cfg.perception, None

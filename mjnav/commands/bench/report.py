@@ -255,6 +255,14 @@ def _measurements(report: dict[str, Any]) -> list[str]:
             "switch_ms",
             f"first build {_fmt(report.get('switch_cold_ms'))} ms",
         ),
+        r.ms_row(
+            "reset into another kept scene (median)", report.get("switch_kept_ms"), "switch_kept_ms"
+        ),
+        r.ms_row(
+            "reset into a first-built scene",
+            report.get("switch_cold_ms"),
+            "switch_cold_ms",
+        ),
         r.row("make_vec async x2 (total)", report["vec2_sps"], _x(report["vec2_over_env"], "env")),
         r.row("make_vec async x1", report["vec1_sps"], _x(ratio(report["vec1_sps"], env), "env")),
         r.row(

@@ -34,6 +34,8 @@ TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("train_obs64_sps", "rgb+target+detections steps/s at the train size", ">=", 1_000.0),
     ("reset_ms", "reset in a compiled scene, median ms", "<=", 5.0),
     ("switch_ms", "reset that builds a scene not in the cache, median ms", "<=", 50.0),
+    ("switch_kept_ms", "reset into another scene the env keeps, median ms", "<=", 10.0),
+    ("switch_cold_ms", "reset into a scene built for the first time, median ms", "<=", 100.0),
 )
 
 

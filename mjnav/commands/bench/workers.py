@@ -35,6 +35,7 @@ from mjnav.commands.bench.spec import (
     max_rss_mb,
     median,
 )
+from mjnav.commands.bench.switches import switch_times
 
 
 def _worker_main(spec: BenchSpec) -> dict[str, Any]:
@@ -178,7 +179,7 @@ def _worker_loop(spec: BenchSpec) -> dict[str, Any]:
     """Scene switches, the training observations at ``train_size`` and the user loop."""
     out: dict[str, Any] = {"samples": {}}
     parts = [
-        _switch_times(spec),  # first: its first visits are this process's first builds
+        switch_times(spec),  # first: its first visits are this process's first builds
         _train_obs(spec),
         _user_loop(spec, "loop", spec.size),
         _user_loop(spec, "loop64", spec.train_size),
@@ -186,46 +187,6 @@ def _worker_loop(spec: BenchSpec) -> dict[str, Any]:
     for part in parts:
         out["samples"].update(part.pop("samples", {}))
         out.update(part)
-    return out
-
-
-def _switch_times(spec: BenchSpec) -> dict[str, Any]:
-    """Resets into a scene the env's scene cache no longer holds (default settings otherwise).
-
-    Round robin over one scene more than the cache holds, spread over the split (and so over the
-    kinds of room): after each scene's first visit (timed as ``switch_cold_ms``: the first build
-    in this process), every reset finds its scene evicted.
-    """
-    import gymnasium as gym
-
-    out: dict[str, Any] = {"switch_ms": None, "switch_max_ms": None, "switch_cold_ms": None}
-    if not spec.switches:
-        return out
-    env = gym.make(ENV_ID, scenes=loop_scenes(spec), render_size=spec.size)
-    cache = int(getattr(env.unwrapped.config, "scene_cache_size", 4))
-    names = list(env.unwrapped.config.scene_names)
-    if len(names) <= cache:
-        env.close()
-        out["switch_note"] = f"{spec.loop_scenes!r} has {len(names)} scenes, the cache {cache}"
-        return out
-    ring = [names[i * len(names) // (cache + 1)] for i in range(cache + 1)]  # spread over kinds
-
-    def timed_reset(i: int) -> float:
-        t0 = time.perf_counter()
-        env.reset(seed=spec.seed + i, options={"scene": ring[i % len(ring)]})
-        return 1e3 * (time.perf_counter() - t0)
-
-    cold = [timed_reset(i) for i in range(len(ring))]
-    warm = [timed_reset(len(ring) + i) for i in range(spec.switches)]
-    env.close()
-    out.update(
-        switch_ms=median(warm),
-        switch_max_ms=max(warm),
-        switch_cold_ms=median(cold),
-        switch_scene_cache_size=cache,
-        switch_scenes=ring,
-        samples={"switch_ms": warm, "switch_cold_ms": cold},
-    )
     return out
 
 

@@ -36,11 +36,13 @@ NEW_KEYS = (
     "loop64_sps",
     "switch_ms",
     "switch_cold_ms",
+    "switch_kept_ms",
     "train_obs64_sps",
     "env_rgb64_sps",
     "detections_time_over_rgb",
 )
-#: Five bathrooms: one more than the default scene cache holds, so every timed switch rebuilds.
+#: Five bathrooms: one more than the switch measurement's cache of 4 holds, so every timed
+#: switch rebuilds.
 LOOP_SCENES = ",".join(f"bathroom_{i}" for i in range(21, 26))
 #: Past the 100-step limit of a bathroom episode: the loop resets once.
 LOOP_STEPS = 120
@@ -115,6 +117,8 @@ TARGET_ROWS = {
     "train_obs64_sps": "env rgb + target + detections, 16 px",
     "reset_ms": "reset in a compiled scene (median)",
     "switch_ms": "reset building a scene not cached (median)",
+    "switch_kept_ms": "reset into another kept scene (median)",
+    "switch_cold_ms": "reset into a first-built scene",
 }
 
 

@@ -1,0 +1,102 @@
+"""Compiled scene models on disk, so that a process meeting a catalogue room for the first time
+loads its model (a few ms) instead of composing and compiling its MJCF (about 250 ms).
+
+A model is stored as MuJoCo's binary ``.mjb`` under ``$MJNAV_CACHE_DIR`` (default
+``$XDG_CACHE_HOME/mjnav`` or ``~/.cache/mjnav``), in a folder named by a fingerprint of
+everything that decides a scene's model: the MuJoCo and dm_control versions, the source of the
+layout, composition and catalogue code, the prefab MJCF files and the rule values the composer
+reads. Change any of them and the old folder is no longer read. ``MJNAV_CACHE_DIR=""`` turns
+the cache off. Files are written atomically; one that cannot be read is compiled again and
+replaced. Only scenes with a recipe (``Scene.key``) are stored.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mjnav.fileio import atomic_write
+
+#: The modules whose source decides a composed scene (besides the prefab files).
+_SOURCES = ("catalog.py", "rules.py", "scenes.py", "geometry.py", "_dm.py", "layout")
+
+
+def cache_dir() -> Path | None:
+    """The cache's root folder, or None when ``MJNAV_CACHE_DIR`` is set empty."""
+    env = os.environ.get("MJNAV_CACHE_DIR")
+    if env is not None:
+        return Path(env).expanduser() if env.strip() else None
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "mjnav"
+
+
+@functools.cache
+def _source_digest() -> str:
+    from mjnav.scenes import xml_dir
+
+    root = Path(__file__).parent
+    files = []
+    for name in _SOURCES:
+        p = root / name
+        files += sorted(p.rglob("*.py")) if p.is_dir() else [p]
+    files += sorted(xml_dir().glob("*.xml"))
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+@functools.cache
+def _versions() -> str:
+    from importlib.metadata import version
+
+    return f"{mujoco.__version__}/{version('dm_control')}"
+
+
+def fingerprint() -> str:
+    """What the stored models were made with (the rule values read at call time: a changed
+    value names another folder)."""
+    from mjnav import rules, scenes
+
+    values = (rules.FOV_Y_DEG, rules.EYE_HEIGHT, rules.AGENT_RADIUS, scenes.OFFSCREEN_SIZE)
+    text = f"{_versions()}/{_source_digest()}/{values!r}"
+    return hashlib.sha256(text.encode()).hexdigest()[:20]
+
+
+def _path(key: tuple) -> Path | None:
+    root = cache_dir()
+    if root is None:
+        return None
+    name, attempt = key
+    return root / "models" / fingerprint() / f"{name}-{attempt}.mjb"
+
+
+def load(key: tuple | None) -> mujoco.MjModel | None:
+    """The stored model of recipe ``key``, or None (none stored, cache off, unreadable file)."""
+    path = _path(key) if key is not None else None
+    if path is None or not path.is_file():
+        return None
+    try:
+        return mujoco.MjModel.from_binary_path(str(path))
+    except Exception:  # a truncated or foreign file: compiled again and replaced
+        return None
+
+
+def store(key: tuple | None, model: mujoco.MjModel) -> None:
+    """Keep ``model`` for recipe ``key`` (best effort: a read-only or full disk skips it)."""
+    path = _path(key) if key is not None else None
+    if path is None:
+        return
+    buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    try:
+        with atomic_write(path, "wb") as f:
+            f.write(buffer.tobytes())
+    except OSError:
+        pass
