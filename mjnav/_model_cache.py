@@ -54,9 +54,11 @@ def _source_digest() -> str:
 
 @functools.cache
 def _versions() -> str:
+    """MuJoCo (the model format), dm_control (the composer) and numpy (the planner's random
+    streams and float arithmetic decide the layout the model is of)."""
     from importlib.metadata import version
 
-    return f"{mujoco.__version__}/{version('dm_control')}"
+    return f"{mujoco.__version__}/{version('dm_control')}/{np.__version__}"
 
 
 def fingerprint() -> str:
@@ -64,7 +66,7 @@ def fingerprint() -> str:
     value names another folder)."""
     from mjnav import rules, scenes
 
-    values = (rules.FOV_Y_DEG, rules.EYE_HEIGHT, rules.AGENT_RADIUS, scenes.OFFSCREEN_SIZE)
+    values = (rules.FOV_Y_DEG, scenes.EYE_HEIGHT, scenes.AGENT_RADIUS, scenes.OFFSCREEN_SIZE)
     text = f"{_versions()}/{_source_digest()}/{values!r}"
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
@@ -79,23 +81,23 @@ def _path(key: tuple) -> Path | None:
 
 def load(key: tuple | None) -> mujoco.MjModel | None:
     """The stored model of recipe ``key``, or None (none stored, cache off, unreadable file)."""
-    path = _path(key) if key is not None else None
-    if path is None or not path.is_file():
-        return None
     try:
+        path = _path(key) if key is not None else None
+        if path is None or not path.is_file():
+            return None
         return mujoco.MjModel.from_binary_path(str(path))
-    except Exception:  # a truncated or foreign file: compiled again and replaced
+    except Exception:  # unreadable (permissions), truncated or foreign: compiled again
         return None
 
 
 def store(key: tuple | None, model: mujoco.MjModel) -> None:
     """Keep ``model`` for recipe ``key`` (best effort: a read-only or full disk skips it)."""
-    path = _path(key) if key is not None else None
-    if path is None:
-        return
-    buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
-    mujoco.mj_saveModel(model, None, buffer)
     try:
+        path = _path(key) if key is not None else None
+        if path is None:
+            return
+        buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
+        mujoco.mj_saveModel(model, None, buffer)
         with atomic_write(path, "wb") as f:
             f.write(buffer.tobytes())
     except OSError:

@@ -13,10 +13,12 @@ ENV_ID = "mjnav/ObjectNav-v0"
 
 def scene_memory_mb(render_size: int) -> float:
     """What a kept scene costs in resident memory, in MB: its compiled model, data and dm_control
-    wrapper (~3 MB), its rendering context and scene buffers (~2.4 MB) and its readback and
-    offscreen buffers at the render size (32 bytes a pixel, all told). Measured: 5.3 MB at 64 px
-    and 6.0 MB at 224 px per scene kept (docs/performance.md, "Scene switches")."""
-    return 4.5 + 32 * render_size**2 / 2**20
+    wrapper (~3 MB), its rendering context and scene buffers (~2.3 MB) and its readback and
+    offscreen buffers at the render size (16 bytes a pixel). Fitted to what was measured: 5.3 MB
+    at 64 px and 6.0 MB at 224 px per scene kept (docs/performance.md, "Scene switches"). Not
+    in it: a top-down map render (its buffer grows to the map's size) and the navmesh's pose
+    memos, which fill with long use (up to ~24 MB, ``navigation.MEMO_ENTRIES``)."""
+    return 5.25 + 16 * render_size**2 / 2**20
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -49,7 +51,8 @@ class ObjectNavConfig:
     scene_cache_size: int | None = None
     """How many compiled scenes an env keeps ready (a reset into a kept one costs what a reset
     in the same scene costs); None sizes it by memory: as many as ``scene_cache_mb`` holds at
-    ``scene_memory_mb(render_size)`` each (about 170 at 224 px, every catalogue room)."""
+    ``scene_memory_mb(render_size)`` each (170 at 224 px: every catalogue room). The budget is
+    per env: a vector env of N envs keeps N times as much."""
     scene_cache_mb: float = 1024.0
     """The memory budget of the kept scenes when ``scene_cache_size`` is None."""
     obs_cache_size: int = 0

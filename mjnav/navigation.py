@@ -76,6 +76,8 @@ def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
 
 #: Cell size of the geodesic grid in metres (distance fields, A*'s heuristic, DTS).
 CELL = 0.1
+#: Entries of each of a navmesh's pose memos (visibility, moves, geodesics).
+MEMO_ENTRIES = 20_000
 #: Scene grids per (scene recipe, resolution), shared by the navmeshes of this process.
 _GRIDS: LRU[tuple, _SceneGrid] = LRU(128)
 
@@ -90,10 +92,11 @@ class NavMesh:
     def __init__(self, sim: Simulator):
         self.sim = sim
         self.res = resolution = CELL
-        # Pose-keyed memos: they grow with the episodes, so they live and die with this navmesh.
-        self._visible_cache: LRU[tuple, bool] = LRU(200_000)
-        self._move_cache: LRU[tuple, bool] = LRU(500_000)
-        self._geodesic_cache: LRU[tuple, float] = LRU(200_000)
+        # Pose-keyed memos: they grow with the episodes, so they live and die with this navmesh;
+        # bounded (about 0.4 kB an entry: ~24 MB for all three when full, after long use).
+        self._visible_cache: LRU[tuple, bool] = LRU(MEMO_ENTRIES)
+        self._move_cache: LRU[tuple, bool] = LRU(MEMO_ENTRIES)
+        self._geodesic_cache: LRU[tuple, float] = LRU(MEMO_ENTRIES)
         # What depends on the scene alone (grids, start lattice, fields: about 1 MB) is shared by
         # every navmesh of the same scene recipe in this process, so a scene met again is cheap.
         key = None if sim.scene.key is None else (sim.scene.key, resolution)

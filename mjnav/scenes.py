@@ -78,8 +78,10 @@ class Scene:
         return targets_present(self.layout)
 
     def to_xml(self) -> str:
-        """The scene as one self-contained MJCF document (no external assets)."""
-        return self.mjcf.to_xml_string(precision=6)
+        """The scene as one self-contained MJCF document (no external assets). Composed afresh
+        unless the tree is held already: exporting many scenes keeps none of their trees."""
+        tree = self.__dict__.get("mjcf") or _compose(self.layout)
+        return tree.to_xml_string(precision=6)
 
 
 @functools.cache
@@ -258,7 +260,8 @@ def _cameras(root: mjcf.RootElement, layout: Layout) -> None:
     )
 
 
-#: The offscreen buffer a composed scene asks for (a simulator enlarges it for larger images).
+#: The offscreen buffer a composed scene's MJCF asks for; a simulator sets its own model's to the
+#: render size and grows it for a larger image (a map).
 OFFSCREEN_SIZE = 1024
 
 
@@ -315,7 +318,7 @@ _SCENES: LRU[tuple[str, int | None], Scene] = LRU(512)
 
 def build(name: str, *, attempt: int | None = None) -> Scene:
     """Build scene `name` (e.g. ``"kitchen_07"``); the same recipe gives the same (shared)
-    ``Scene`` object in a process.
+    ``Scene`` object in a process: treat it as read-only.
 
     Raises:
         ValueError: if the name is not one of ``mjnav.catalog.scene_names()``.

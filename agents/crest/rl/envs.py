@@ -62,7 +62,7 @@ def _make_env(
     scenes: Any,
     render_size: int,
     max_steps: int | None,
-    cache: int | None,
+    cache: int,
     worker: bool = True,
     perception: str = "gt",
     index: int = 0,
@@ -127,9 +127,9 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     from mjnav import Action
     from mjnav.observations import observation_space
 
-    # Every training scene stays compiled when there are few (the quick preset); with more, the
-    # env's own cache, sized by memory, keeps what fits.
-    cache = len(scene_names) if len(scene_names) <= 8 else None
+    # Every training scene stays compiled when there are few (the quick preset). With more, 4 per
+    # env: a run has many envs, and the memory-sized default (per env) would multiply by them.
+    cache = len(scene_names) if len(scene_names) <= 8 else 4
     detector = load_perception(cfg.perception)
     # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
     path, sha = cfg.perception, None

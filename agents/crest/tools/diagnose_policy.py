@@ -24,7 +24,7 @@ and the mean |log ratio|:
 - ``mask only`` and ``dropout only``: one of the two on, to say which one makes the gap.
 
 **Each target.** The training episodes that end in the rollouts, per target category:
-``lost targets`` names those the policy does not find (``agents.crest.rl.trainer.lost_targets``,
+``lost targets`` names those the policy does not find (``agents.crest.rl.monitors.lost_targets``,
 the trainer's own check: 30 or more episodes and none a success while the policy succeeds in
 0.3 of all), and ``worst`` gives the lowest SR of a category with 10 or more episodes. Give it
 enough rollouts for that: crest seed 1 at 2 M steps, whose lost GarbageCan this found, needed
@@ -208,6 +208,7 @@ def _measure(trainer: Trainer, rollouts: int, draws: int, seed: int) -> dict[str
         gamma=cfg.gamma,
         gae_lambda=cfg.gae_lambda,
         timer=trainer.timer,
+        threads=cfg.rollout_threads or 0,
     )
     torch.manual_seed(seed)
     modes: dict[str, dict[str, float]] = {name: {} for name, _, _ in MODES}
