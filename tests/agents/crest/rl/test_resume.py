@@ -144,3 +144,64 @@ def test_equal_success_with_better_spl_replaces_best_an_exact_tie_does_not(tmp_p
     best = ckpt.load(out / "best.pt")
     assert best["step"] == 32 and best["best_val"] == pytest.approx({"success": 0.5, "spl": 0.3})
     assert np.isclose(ckpt.load(out / "last.pt")["best_val"]["spl"], 0.3)
+
+
+class _FullDisk:
+    """A file whose ``n``-th write raises ENOSPC (``n`` None: counts the writes)."""
+
+    def __init__(self, f, n: int | None, counter: list[int]) -> None:
+        self._f, self._n, self._counter = f, n, counter
+
+    def write(self, data):
+        self._counter[0] += 1
+        if self._n is not None and self._counter[0] >= self._n:
+            import errno
+
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return self._f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return self._f.__exit__(*exc)
+
+
+def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, monkeypatch):
+    """A full disk at every one of a checkpoint's writes, in turn (issue 32): the save raises,
+    the previous ``last.pt`` loads as it was, and no temporary file is left behind."""
+    import os
+
+    from mjnav import fileio
+
+    def payload(step: int) -> dict:
+        g = torch.Generator().manual_seed(step)
+        model = {f"w{i}": torch.randn(64, 64, generator=g) for i in range(4)}
+        return {"variant": "crest", "model_config": {}, "train_config": {}, "env": {},
+                "model": model, "step": step}  # fmt: skip
+
+    path = tmp_path / "last.pt"
+    ckpt.save(path, payload(1))
+    real_fdopen = os.fdopen
+    counter = [0]
+    monkeypatch.setattr(
+        fileio.os, "fdopen", lambda *a, **k: _FullDisk(real_fdopen(*a, **k), None, counter)
+    )
+    ckpt.save(tmp_path / "count.pt", payload(2))
+    writes = counter[0]
+    assert writes >= 5, writes
+    for n in range(1, writes + 1):
+        counter[0] = 0
+        monkeypatch.setattr(
+            fileio.os, "fdopen", lambda *a, n=n, **k: _FullDisk(real_fdopen(*a, **k), n, counter)
+        )
+        # torch's zip writer may report the failed write as its own RuntimeError.
+        with pytest.raises((OSError, RuntimeError)):
+            ckpt.save(path, payload(2))
+        monkeypatch.setattr(fileio.os, "fdopen", real_fdopen)
+        doc = ckpt.load(path)
+        assert doc["step"] == 1 and torch.equal(doc["model"]["w0"], payload(1)["model"]["w0"]), n
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["count.pt", "last.pt"], n
