@@ -119,3 +119,13 @@ def cut_state_embedding(policy: Any) -> bool:
         linears[-1].weight.zero_()
         linears[-1].bias.fill_(-1.0)
     return True
+
+
+def random_detector(size: int = 32, seed: int = 0) -> Any:
+    """An untrained ``Detector`` at ``size`` px, its weights drawn from ``seed`` (torch needed)."""
+    import torch
+
+    from agents.crest.perception import Detector, DetectorConfig, DetectorNet
+
+    torch.manual_seed(seed)
+    return Detector(DetectorNet(DetectorConfig(image_size=size)))

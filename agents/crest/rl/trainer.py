@@ -76,6 +76,8 @@ class Trainer:
         saved_sha = None if doc is None else doc.get("env", {}).get("perception_sha256")
         self.detector = load_perception(cfg.perception, saved_sha)  # resume: the same file
         self.perception = perception_record(cfg.perception)
+        #: The env workers keep the detector's outputs per pose (``monitors.cache_health``).
+        self.has_pose_cache = self.detector is not None and bool(cfg.perception_cache_mb)
         rank_seed = cfg.seed + 1000 * self.dist.rank
         torch.manual_seed(rank_seed)
         random.seed(rank_seed)
@@ -167,7 +169,7 @@ class Trainer:
         row = self.pathway.health(self.policy, self.storage.obs, self.step)
         overall = sum(w.success for w in self.window) / max(len(self.window), 1)
         row.update(self.targets.health(self.step, overall, val_success))
-        if self.detector is not None and self.cfg.perception_cache_mb:
+        if self.has_pose_cache:
             row.update(cache_health(self.envs))
         return row
 
@@ -360,7 +362,7 @@ class Trainer:
     def _close(self, logs: TrainLogs | None, bar: Any) -> None:
         if self.profile:  # the workers' caches, while they are still there
             try:
-                if self.detector is not None and self.cfg.perception_cache_mb:
+                if self.has_pose_cache:
                     self._cache_at_end = cache_health(self.envs)
             except Exception as err:  # a dead worker: the profile goes without it
                 print(f"warning: perception cache stats failed: {err}", file=sys.stderr)

@@ -13,7 +13,7 @@ torch = pytest.importorskip("torch")
 pytest.importorskip("pycocotools")
 
 import gymnasium as gym  # noqa: E402
-from crest_helpers import TINY_TRAIN_ARGV  # noqa: E402
+from crest_helpers import TINY_TRAIN_ARGV, random_detector  # noqa: E402
 
 import mjnav  # noqa: E402
 from agents.crest import evaluate as crest_eval  # noqa: E402
@@ -22,8 +22,6 @@ from agents.crest.agent import load_agent  # noqa: E402
 from agents.crest.model.factory import make_policy  # noqa: E402
 from agents.crest.perception import (  # noqa: E402
     Detector,
-    DetectorConfig,
-    DetectorNet,
     LearnedDetections,
 )
 from agents.crest.rl import checkpoint as ckpt  # noqa: E402
@@ -32,13 +30,8 @@ ROOT = REPO
 SHIPPED = ROOT / "models" / "perception" / "detector64.pt"
 
 
-def _detector(size: int = 32, seed: int = 0) -> Detector:
-    torch.manual_seed(seed)
-    return Detector(DetectorNet(DetectorConfig(image_size=size)))
-
-
 def test_wrapper_spaces_and_observations():
-    det = _detector()
+    det = random_detector()
     env = gym.make(
         mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
     )
@@ -68,7 +61,7 @@ def test_wrapper_spaces_and_observations():
 
 
 def test_training_with_a_learned_detector_travels_with_the_checkpoint(tmp_path, capsys):
-    det_path = _detector().save(tmp_path / "det.pt")
+    det_path = random_detector().save(tmp_path / "det.pt")
     out = tmp_path / "run"
     argv = [
         *TINY_TRAIN_ARGV,
@@ -96,7 +89,7 @@ def test_training_with_a_learned_detector_travels_with_the_checkpoint(tmp_path, 
     ev = ["--checkpoint", str(out / "last.pt"), "--episodes", "1", "--max-steps", "3", "--quiet"]
     assert crest_eval.main(ev) == 0
     # Another file at the same path is refused: the inputs would not be the training inputs.
-    _detector(seed=1).save(det_path)
+    random_detector(seed=1).save(det_path)
     with pytest.raises(ValueError, match="not the file this checkpoint was trained with"):
         load_agent(out / "last.pt")
     resume = [*TINY_TRAIN_ARGV, "--out", str(out), "--resume", "--total-steps", "48"]
@@ -123,7 +116,7 @@ def test_a_run_from_pixels_never_asks_the_env_for_ground_truth(tmp_path, monkeyp
         return real(self, pose, keys, target)
 
     monkeypatch.setattr(Sensors, "observe", observe)
-    det_path = _detector().save(tmp_path / "det.pt")
+    det_path = random_detector().save(tmp_path / "det.pt")
     out = tmp_path / "run"
     argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", "32", "--perception"]
     argv += [str(det_path), "--eval-every", "1", "--eval-episodes", "1", "--eval-max-steps", "3"]
@@ -142,7 +135,7 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     frame; a pose seen again is a hit and skips the network."""
     from agents.crest.perception.wrapper import PoseCache
 
-    det = _detector()  # the cached env's (the plain env has its own, with the same weights)
+    det = random_detector()  # the cached env's (the plain env has its own, with the same weights)
     calls = {"n": 0}
     real = det.predict
 
@@ -155,7 +148,10 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
         mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
     )
     cache = PoseCache(2**20)
-    plain, cached = LearnedDetections(make(), _detector()), LearnedDetections(make(), det, cache)
+    plain, cached = (
+        LearnedDetections(make(), random_detector()),
+        LearnedDetections(make(), det, cache),
+    )
     try:
         # Left, right, left, right, then a full turn twice: poses seen again and again.
         actions = [1, 2, 1, 2, 0, 2, 2, 2, 2, 2, 2, 2, 2]
@@ -175,14 +171,14 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     with pytest.raises(ValueError, match="max_bytes"):
         PoseCache(0)
     # Two detectors sharing one cache never read each other's outputs.
-    other = LearnedDetections(make(), _detector(seed=1), cache)
+    other = LearnedDetections(make(), random_detector(seed=1), cache)
     try:
         c, _ = other.reset(seed=4)
         np.testing.assert_array_equal(
-            c["detections"], _detector(seed=1).predict(c["rgb"][None])[0][0]
+            c["detections"], random_detector(seed=1).predict(c["rgb"][None])[0][0]
         )
-        assert _detector(seed=1).fingerprint != det.fingerprint
-        assert _detector().fingerprint == _detector().fingerprint
+        assert random_detector(seed=1).fingerprint != det.fingerprint
+        assert random_detector().fingerprint == random_detector().fingerprint
     finally:
         other.close()
     small = PoseCache(3 * got_bytes(b))  # room for three poses: the oldest goes first
@@ -199,7 +195,7 @@ def test_workers_hand_the_policy_the_detectors_backbone_map(tmp_path):
     from agents.crest.rl.envs import shares_backbone_map
     from agents.crest.rl.presets import resolve
 
-    det_path = _detector().save(tmp_path / "det.pt")
+    det_path = random_detector().save(tmp_path / "det.pt")
     model = {"backbone_weights": str(det_path), "freeze_backbone": True, "backbone": "light"}
     cfg = resolve("quick", {"render_size": 32, "perception": str(det_path), "model": model})
     det = Detector.load(det_path)

@@ -9,6 +9,9 @@ import pytest
 from testpaths import REPO
 
 torch = pytest.importorskip("torch")
+
+from crest_helpers import random_detector  # noqa: E402
+
 pytest.importorskip("pycocotools")
 
 import gymnasium as gym  # noqa: E402
@@ -17,8 +20,6 @@ import mjnav  # noqa: E402
 from agents.crest.model.factory import make_policy  # noqa: E402
 from agents.crest.perception import (  # noqa: E402
     Detector,
-    DetectorConfig,
-    DetectorNet,
     dataset,
 )
 from agents.crest.perception import evaluate as det_eval  # noqa: E402
@@ -28,11 +29,6 @@ from mjnav.observations import detections as gt_detections  # noqa: E402
 
 ROOT = REPO
 SHIPPED = ROOT / "models" / "perception" / "detector64.pt"
-
-
-def _detector(size: int = 32, seed: int = 0) -> Detector:
-    torch.manual_seed(seed)
-    return Detector(DetectorNet(DetectorConfig(image_size=size)))
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +95,7 @@ def test_rows_follow_the_ground_truth_layout_for_the_largest_region():
 
 
 def test_detector_api_shapes_determinism_and_file_round_trip(tmp_path):
-    det = _detector()
+    det = random_detector()
     rgb = np.random.default_rng(0).integers(0, 256, (3, 32, 32, 3), dtype=np.uint8)
     rows, feats = det.predict(rgb)
     assert rows.shape == (3, 22, 6) and rows.dtype == np.float32
@@ -125,7 +121,7 @@ def test_detector_api_shapes_determinism_and_file_round_trip(tmp_path):
 
 
 def test_backbone_weights_load_into_the_agents_light_cnn(tmp_path):
-    det = _detector()
+    det = random_detector()
     path = tmp_path / "backbone.pt"
     torch.save(det.backbone_state_dict(), path)
     env_space = mjnav.observations.observation_space(("rgb", "target", "detections"), 32)
@@ -226,7 +222,7 @@ def test_the_fast_post_processing_matches_the_softmax_everywhere_path(frames):
     vectors equal those of the full softmax (``rows_from_probs``) up to float rounding."""
     import torch.nn.functional as F
 
-    det = _detector()
+    det = random_detector()
     rgb = frames["rgb"]
     with torch.inference_mode():
         probs, appearance = det.probabilities(rgb)
