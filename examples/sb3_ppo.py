@@ -9,14 +9,17 @@ alone, then scored and recorded by ``mjnav eval`` / ``mjnav record`` like any ot
 ``load(env, path=..., deterministic=True)`` is the entry point: it takes the env and returns an
 object with ``act(obs, info)``, the interface ``mjnav.episodes.registry`` asks of every agent.
 The policy reads ``rgb`` (64 px) and ``target``: SB3's ``MultiInputPolicy`` (NatureCNN on the
-image, the target one-hot) with its default PPO hyper-parameters, 4 envs in-process, episodes of
-at most 50 steps in four small training rooms. A few minutes of CPU teach it little beyond
-avoiding an early DONE; this file shows the integration, not a strong agent (CResT is that).
+image, the target one-hot) with its default PPO hyper-parameters, 4 envs in mjnav's own vector
+env (``mjnav.vector``: this process and one worker per further core, behind SB3's ``VecEnv``
+API by ``MjnavVecEnv``), episodes of at most 50 steps in four small training rooms. A few
+minutes of CPU teach it little beyond avoiding an early DONE; this file shows the integration,
+not a strong agent (CResT is that).
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import time
 from pathlib import Path
 from typing import Any
@@ -44,6 +47,114 @@ def make_env(scenes: tuple[str, ...] = SCENES, size: int = SIZE, max_steps: int 
         max_episode_steps=max_steps,
         compute_optimal_length=False,
     )
+
+
+def _monitored_env(index: int = 0, **kwargs: Any) -> gym.Env:
+    """One training env wrapped in SB3's ``Monitor`` (episode returns for its logs); module
+    level, so that mjnav's vector env can send it to a worker process."""
+    from stable_baselines3.common.monitor import Monitor
+
+    return Monitor(make_env(**kwargs))
+
+
+def _wrapped(wrapper_class: type, envs: list[gym.Env]) -> list[bool]:
+    """Whether each of a worker's envs is wrapped in ``wrapper_class`` (SB3's question)."""
+    from stable_baselines3.common.env_util import is_wrapped
+
+    return [is_wrapped(env, wrapper_class) for env in envs]
+
+
+def _unbatch(infos: dict[str, Any], n: int) -> list[dict[str, Any]]:
+    """Gymnasium's batched infos (arrays with ``_key`` masks) as one dict per env."""
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for key, value in infos.items():
+        if key.startswith("_") or f"_{key}" not in infos:
+            continue
+        parts = _unbatch(value, n) if isinstance(value, dict) else None
+        for i in np.flatnonzero(infos[f"_{key}"]):
+            out[i][key] = parts[i] if parts is not None else value[i]
+    return out
+
+
+def make_sb3_vec_env(num_envs: int = 4, seed: int | None = None, **kwargs: Any) -> Any:
+    """mjnav's vector env behind SB3's ``VecEnv`` API (``MjnavVecEnv``), ``make_env(**kwargs)``
+    in each slot, seeded like SB3's ``make_vec_env`` (env ``i`` gets ``seed + i``)."""
+    from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+    from mjnav.observations import observation_space
+    from mjnav.vector import ObjectNavVectorEnv
+
+    class MjnavVecEnv(VecEnv):
+        """SB3's ``VecEnv`` over ``ObjectNavVectorEnv`` in same-step autoreset: an ended
+        episode's last observation is ``info["terminal_observation"]``, as in SB3's own."""
+
+        def __init__(self) -> None:
+            size = kwargs.get("size", SIZE)
+            self.venv = ObjectNavVectorEnv(
+                num_envs,
+                autoreset_mode="SameStep",
+                env_fn=functools.partial(_monitored_env, **kwargs),
+                observation_space=observation_space(("rgb", "target"), size),
+                action_space=gym.spaces.Discrete(len(mjnav.Action)),
+            )
+            super().__init__(
+                num_envs, self.venv.single_observation_space, self.venv.single_action_space
+            )
+            if seed is not None:
+                self.seed(seed)
+
+        def reset(self) -> Any:
+            seeds = None if all(s is None for s in self._seeds) else list(self._seeds)
+            obs, infos = self.venv.reset(seed=seeds)
+            self.reset_infos = _unbatch(infos, self.num_envs)
+            self._reset_seeds()
+            self._reset_options()
+            return obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = np.asarray(actions).reshape(self.num_envs)
+
+        def step_wait(self) -> Any:
+            obs, rewards, term, trunc, infos = self.venv.step(self._actions)
+            dones = term | trunc
+            step_infos = _unbatch(infos, self.num_envs)
+            final_infos = _unbatch(infos.get("final_info", {}), self.num_envs)
+            out = []
+            for i in range(self.num_envs):
+                if dones[i]:  # the step's own info; the reset's goes to reset_infos
+                    self.reset_infos[i] = step_infos[i]
+                    info = dict(final_infos[i])
+                    info["terminal_observation"] = infos["final_obs"][i]
+                else:
+                    info = step_infos[i]
+                info["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+                out.append(info)
+            return obs, rewards.astype(np.float32), dones, out
+
+        def close(self) -> None:
+            self.venv.close()
+
+        def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+            values = self.venv.get_attr(attr_name)
+            return [values[i] for i in self._get_indices(indices)]
+
+        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+            if indices is not None:
+                raise NotImplementedError("set_attr on some envs only: use all of them")
+            self.venv.set_attr(attr_name, value)
+
+        def env_method(
+            self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
+        ) -> list[Any]:
+            values = self.venv.call(method_name, *method_args, **method_kwargs)
+            return [values[i] for i in self._get_indices(indices)]
+
+        def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
+            groups = self.venv.run_in_workers(functools.partial(_wrapped, wrapper_class))
+            flags = [flag for group in groups for flag in group]
+            return [flags[i] for i in self._get_indices(indices)]
+
+    return MjnavVecEnv()
 
 
 class SB3Agent:
@@ -104,7 +215,6 @@ def train(out: str | Path = DEFAULT_PATH, minutes: float = 5.0, seed: int = 0) -
     import torch
     from stable_baselines3 import PPO
     from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.env_util import make_vec_env
 
     from mjnav.fileio import atomic_write
 
@@ -118,7 +228,7 @@ def train(out: str | Path = DEFAULT_PATH, minutes: float = 5.0, seed: int = 0) -
         def _on_step(self) -> bool:
             return time.monotonic() < self.end
 
-    vec = make_vec_env(make_env, n_envs=4, seed=seed)
+    vec = make_sb3_vec_env(4, seed=seed)
     model = PPO("MultiInputPolicy", vec, n_steps=128, batch_size=128, seed=seed, verbose=0)
     t0 = time.monotonic()
     model.learn(total_timesteps=10**9, callback=_Deadline(minutes * 60))

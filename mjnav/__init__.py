@@ -21,7 +21,11 @@ from mjnav.rules import Action
 __version__ = "0.1.0"
 
 if ENV_ID not in gymnasium.registry:
-    gymnasium.register(ENV_ID, entry_point="mjnav.env:ObjectNavEnv")
+    gymnasium.register(
+        ENV_ID,
+        entry_point="mjnav.env:ObjectNavEnv",
+        vector_entry_point="mjnav.vector:ObjectNavVectorEnv",
+    )
 
 # Heavy parts (dm_control, rendering) load on first use, so `import mjnav` stays light.
 _LAZY = {

@@ -66,3 +66,43 @@ def test_a_few_seconds_of_training_write_a_loadable_model(in_repo, tmp_path):
     finally:
         env.close()
     assert isinstance(env.observation_space, gym.spaces.Dict)
+
+
+def test_its_vec_env_is_mjnavs_and_steps_like_sb3s_own(in_repo):
+    import numpy as np
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.monitor import Monitor
+
+    from examples import sb3_ppo
+
+    kwargs = {"max_steps": 3, "size": 32}
+    ours = sb3_ppo.make_sb3_vec_env(2, seed=4, **kwargs)
+    theirs = make_vec_env(sb3_ppo.make_env, n_envs=2, seed=4, env_kwargs=kwargs)
+    try:
+        assert ours.env_is_wrapped(Monitor) == [
+            True,
+            True,
+        ]
+        a, b = ours.reset(), theirs.reset()
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k])
+        for t in range(4):
+            actions = np.array([1, 2])
+            ours.step_async(actions)
+            theirs.step_async(actions)
+            (oa, ra, da, ia), (ob, rb, db, ib) = ours.step_wait(), theirs.step_wait()
+            for k in oa:
+                np.testing.assert_array_equal(oa[k], ob[k])
+            np.testing.assert_array_equal(ra, rb)
+            np.testing.assert_array_equal(da, db)
+            assert da.all() == (t == 2)  # the 3-step limit
+            for x, y in zip(ia, ib, strict=True):
+                assert x["TimeLimit.truncated"] == y["TimeLimit.truncated"]
+                if "terminal_observation" in y:
+                    np.testing.assert_array_equal(
+                        x["terminal_observation"]["rgb"], y["terminal_observation"]["rgb"]
+                    )
+                    assert x["episode"]["l"] == y["episode"]["l"] == 3
+    finally:
+        ours.close()
+        theirs.close()

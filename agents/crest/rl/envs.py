@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import functools
 import os
-import signal
 from collections.abc import Sequence
 from typing import Any
 
@@ -83,10 +82,7 @@ def _make_env(
     if pin and len(scenes) > pin:
         scenes = list(scenes)[index % pin :: pin]
         cache = len(scenes)
-    if worker:
-        # The parent handles Ctrl-C (saves a checkpoint, then closes the workers); a worker
-        # that died on the same SIGINT first would make that shutdown fail.
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # (A worker process ignores SIGINT: mjnav.vector's worker sets that up.)
     os.environ.setdefault("MUJOCO_GL", "egl")
     from mjnav import ENV_ID  # registers the env
 
@@ -152,7 +148,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
-        fn,
+        functools.partial(fn, worker=workers > 0),
         cfg.num_envs,
         space,
         gym.spaces.Discrete(len(Action)),

@@ -77,7 +77,7 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
     mw_installed = importlib.util.find_spec("miniworld") is not None
     if spec.miniworld and mw_installed:
         groups.append("miniworld")
-    groups += ["vec", "rss"]
+    groups += ["vec", "nativevec", "rss"]
     for name in groups:
         log(f"  measuring: {name} ...")
         meter = _LoadMeter()
@@ -104,6 +104,10 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
     report["detections_over_rgb"] = ratio(report["env_detections_sps"], env_sps)
     report["vec2_over_env"] = ratio(report["vec2_sps"], env_sps)
     report["vec2_over_vec1"] = ratio(report["vec2_sps"], report["vec1_sps"])
+    for tag in ("", f"_{report.get('train_size', 64)}"):  # mjnav's vector env against one env
+        one = report.get(f"nvec_one{tag}_sps")
+        for key in ("nvec2", "nvec8"):
+            report[f"{key}{tag}_over_one"] = ratio(report.get(f"{key}{tag}_sps"), one)
     report["env_over_miniworld_oneroom"] = ratio(env_sps, report["miniworld_oneroom_sps"])
     report["env_over_miniworld_maze"] = ratio(env_sps, report["miniworld_maze_sps"])
     report["detections_time_over_rgb"] = ratio(env_sps, report["env_detections_sps"])
@@ -262,6 +266,17 @@ def _measurements(report: dict[str, Any]) -> list[str]:
             "reset into a first-built scene",
             report.get("switch_cold_ms"),
             "switch_cold_ms",
+        ),
+        *(
+            r.row(
+                f"mjnav vector env, {n} envs, {px} px (total)",
+                report.get(f"nvec{n}{tag}_sps"),
+                _x(report.get(f"nvec{n}{tag}_over_one"), "one env"),
+                f"nvec{n}{tag}_over_one",
+                " x one env",
+            )
+            for tag, px in (("", size), (f"_{small}", small))
+            for n in (2, 8)
         ),
         r.row("make_vec async x2 (total)", report["vec2_sps"], _x(report["vec2_over_env"], "env")),
         r.row("make_vec async x1", report["vec1_sps"], _x(ratio(report["vec1_sps"], env), "env")),

@@ -36,6 +36,8 @@ TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("switch_ms", "reset that builds a scene not in the cache, median ms", "<=", 50.0),
     ("switch_kept_ms", "reset into another scene the env keeps, median ms", "<=", 10.0),
     ("switch_cold_ms", "reset into a scene built for the first time, median ms", "<=", 100.0),
+    ("nvec8_over_one", "mjnav vector env of 8 envs / one env, steps/s, --size", ">=", 1.7),
+    ("nvec8_64_over_one", "mjnav vector env of 8 envs / one env, steps/s, 64 px", ">=", 1.7),
 )
 
 

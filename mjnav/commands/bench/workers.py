@@ -299,6 +299,46 @@ def _worker_vec(spec: BenchSpec) -> dict[str, Any]:
     }
 
 
+#: mjnav's vector env as measured: key -> number of envs (in as many processes as cores, this
+#: one included: ``ObjectNavVectorEnv``'s default).
+NATIVE_VECS = {"nvec2": 2, "nvec8": 8}
+
+
+def _worker_native_vec(spec: BenchSpec) -> dict[str, Any]:
+    """mjnav's own vector env (``mjnav.vector``) of 2 and of 8 envs against one env stepped in
+    this process, at ``--size`` and at ``--train-size``, repeats interleaved."""
+    import gymnasium as gym
+
+    from mjnav.vector import ObjectNavVectorEnv
+
+    actions = action_sequence(spec.steps, spec.seed)
+    out: dict[str, Any] = {"samples": {}}
+    for size in dict.fromkeys((spec.size, spec.train_size)):
+        tag = "" if size == spec.size else f"_{size}"
+        kwargs = env_kwargs(spec, ("rgb", "target"), size=size)
+        one = gym.make(ENV_ID, **kwargs)
+        vecs = {k: ObjectNavVectorEnv(n, **kwargs) for k, n in NATIVE_VECS.items()}
+        samples: dict[str, list[float]] = {f"nvec_one{tag}_sps": []}
+        samples |= {f"{k}{tag}_sps": [] for k in vecs}
+        try:
+            run_env(one, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+            for vec in vecs.values():  # the workers compile their scenes: not timed
+                _run_vec(vec, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+            for r in range(spec.repeats):
+                run = run_env(one, actions, spec.seed + r)
+                samples[f"nvec_one{tag}_sps"].append(len(actions) / run.seconds)
+                for k, vec in vecs.items():
+                    samples[f"{k}{tag}_sps"].append(_run_vec(vec, actions, spec.seed + r))
+            out["nvec_workers"] = next(iter(vecs.values())).num_workers
+        finally:
+            one.close()
+            for vec in vecs.values():
+                vec.close()
+        out |= {k: median(v) for k, v in samples.items()}
+        out["samples"] |= samples
+    return out
+
+
 def _worker_rss(spec: BenchSpec) -> dict[str, Any]:
     """Peak RSS of a fresh process that builds one env and steps it, and of its imports alone."""
     import dm_control.mujoco  # noqa: F401
@@ -320,6 +360,7 @@ WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
     "main": _worker_main,
     "loop": _worker_loop,
     "vec": _worker_vec,
+    "nativevec": _worker_native_vec,
     "rss": _worker_rss,
     "miniworld": worker_miniworld,
 }
