@@ -7,7 +7,7 @@ STAMP  := $(VENV)/.mjnav-installed
 export MUJOCO_GL ?= egl
 SUDO   := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: setup demo test test-all fuzz viewer-check lint format train bench clean
+.PHONY: setup demo test test-all fuzz soak viewer-check lint format train bench clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -28,6 +28,10 @@ test-all: $(STAMP)
 
 fuzz: $(STAMP)  ## the env fuzzed against its invariants for hours (Hypothesis' long profile)
 	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest -q tests/mjnav/test_env_fuzz.py
+
+soak: $(STAMP)  ## fault loops at full length: 50 SIGKILLs of a training run, each resumed (issue 32)
+	MJNAV_KILLS=50 $(BIN)/python -m pytest -q -s -p no:cacheprovider --basetemp=runs/soak/kills \
+	  tests/agents/crest/rl/test_faults.py -k sigkill
 
 viewer-check: $(STAMP)  ## the real Rerun viewer (headless) opens an episode and a training run
 	@command -v Xvfb >/dev/null && ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 || { \

@@ -1,5 +1,5 @@
-"""Every ``docs/spec.md §N`` that the code, tests and docs cite names a section that exists, and no
-file of the repository points at a file outside it."""
+"""Every ``docs/spec.md §N`` that the code, tests and docs cite names a section that exists, no
+file of the repository points at a file outside it, and the README's guarantees cite real tests."""
 
 from __future__ import annotations
 
@@ -55,3 +55,16 @@ def test_no_reference_points_outside_the_repository():
         if stale.search(line)
     ]
     assert not bad, f"references to files outside the repository: {bad}"
+
+
+def test_every_test_the_readme_guarantees_cite_exists():
+    """The README's "Guarantees" table names the test that holds each promise: each file and
+    each ``::function`` it names must exist (a renamed test would leave a promise unheld)."""
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Guarantees", 1)[1].split("\n## ", 1)[0]
+    cited = re.findall(r"`(tests/[\w/]+\.py)((?:::\w+)?)`", section)
+    assert len(cited) >= 10, cited
+    for path, func in cited:
+        source = (ROOT / path).read_text()
+        if func:
+            assert f"def {func[2:]}(" in source, f"{path}{func} is cited but missing"

@@ -90,6 +90,8 @@ class RrdWriter:
         application_id: Rerun application id (the viewer groups recordings by it).
         blueprint: Default viewer layout stored in the file.
         recording_name: Human-readable name shown by the viewer.
+        recording_id: Rerun's recording id (default: a fresh one). Files that share it open in
+            the viewer as one recording (a training run written in several parts).
 
     Raises:
         RecordingPathError: if the path is not writable.
@@ -102,10 +104,11 @@ class RrdWriter:
         application_id: str = "mjnav",
         blueprint: rrb.Blueprint | None = None,
         recording_name: str | None = None,
+        recording_id: str | None = None,
     ):
         self.path = check_output_path(path)
         self.partial_path = self.path.with_name(self.path.name + ".partial")
-        self.rec = rr.RecordingStream(application_id, recording_id=uuid.uuid4())
+        self.rec = rr.RecordingStream(application_id, recording_id=recording_id or uuid.uuid4())
         self.rec.save(self.partial_path, default_blueprint=blueprint)
         if recording_name:
             self.rec.send_recording_name(recording_name)

@@ -42,6 +42,7 @@ class TrainingLogger:
         path: Target ``.rrd`` file (checked at once).
         config: Run configuration, stored as a JSON document at ``train/config``.
         run_name: Name shown in the viewer (default: the file name).
+        recording_id: Rerun recording id shared by every part of one run (``RrdWriter``).
         jpeg_quality: JPEG quality of the RGB frames of recorded episodes.
         flush_every: Number of ``log_scalars`` calls between writes to disk.
 
@@ -57,12 +58,14 @@ class TrainingLogger:
         run_name: str | None = None,
         jpeg_quality: int | None = 75,
         flush_every: int = 50,
+        recording_id: str | None = None,
     ):
         self.writer = RrdWriter(
             path,
             application_id="mjnav-train",
             blueprint=training_blueprint(),
             recording_name=run_name or os.path.basename(path),
+            recording_id=recording_id,
         )
         self.jpeg_quality = jpeg_quality
         self.flush_every = max(1, int(flush_every))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import io
 import json
 import os
 import random
@@ -52,11 +53,20 @@ def set_rng_state(state: dict[str, Any], np_rng: np.random.Generator) -> None:
 def save(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
     """Write ``payload`` to ``path`` atomically: a temp file next to it, then ``os.replace``.
 
-    A crash mid-write leaves the previous checkpoint intact (never a truncated file).
+    A crash mid-write leaves the previous checkpoint intact (never a truncated file). The file is
+    serialised in memory first, so that a write that fails (a full disk) raises the system's
+    ``OSError`` (its ``errno``, e.g. ENOSPC, kept) naming the file, not torch's own error.
     """
     path = Path(path)
-    with atomic_write(path, "wb", fsync=True) as f:
-        torch.save({"format": FORMAT, "version": VERSION, **payload}, f)
+    buf = io.BytesIO()
+    torch.save({"format": FORMAT, "version": VERSION, **payload}, buf)
+    try:
+        with atomic_write(path, "wb", fsync=True) as f:
+            f.write(buf.getbuffer())
+    except OSError as err:
+        raise OSError(
+            err.errno, f"cannot write checkpoint {path}: {err.strerror or err} (it is unchanged)"
+        ) from err
     return path
 
 

@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 import json
 import math
+import os
+import re
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -60,13 +62,99 @@ def window_means(
     return int(finished), {"success": success / n, "reward": ret / n, "episode_length": length / n}
 
 
+#: ``mjnav.fileio.atomic_write``'s temporaries of the run folder's files (``last.pt.x1y2.tmp``).
+_ATOMIC_TMP = re.compile(r"^.+\.(pt|json|jsonl|csv)\.[^.]+\.tmp$")
+
+
+def _rows_up_to(path: Path, update: int, parse: Callable[[str], int | None]) -> int:
+    """Rewrite ``path`` (atomically) without its lines whose update ``parse`` reads as past
+    ``update``; returns how many went. Lines it cannot parse (a header, a torn last line) stay,
+    except a torn last line, which a kill mid-write leaves and which goes too."""
+    from mjnav.fileio import atomic_write
+
+    if not path.is_file():
+        return 0
+    text = path.read_text()
+    lines = text.splitlines(keepends=True)
+    keep, cut = [], 0
+    for i, line in enumerate(lines):
+        torn = i == len(lines) - 1 and not line.endswith("\n")
+        u = None if torn else parse(line)
+        if torn or (u is not None and u > update):
+            cut += 1
+        else:
+            keep.append(line)
+    if cut:
+        with atomic_write(path) as f:
+            f.write("".join(keep))
+    return cut
+
+
+def _jsonl_update(line: str) -> int | None:
+    try:
+        return int(json.loads(line)["update"])
+    except (ValueError, KeyError, TypeError):
+        return None
+
+
+def _csv_update(line: str) -> int | None:
+    fields = line.split(",")
+    try:
+        return int(fields[CSV_FIELDS.index("update")])
+    except (ValueError, IndexError):
+        return None  # the header
+
+
+def recording_name(update: int) -> str:
+    """The recording of the part of a run that starts at ``update`` (0: the first part)."""
+    return "train.rrd" if update == 0 else f"train.resume{update}.rrd"
+
+
+def tidy_run_folder(out: Path, update: int) -> list[str]:
+    """What a killed run left in ``out``, tidied before a resume from update ``update``:
+    temporaries of interrupted atomic writes (``last.pt.*.tmp``...), log rows past the
+    checkpoint (the resumed run logs those updates again), and recordings left as
+    ``*.rrd.partial`` (valid, with every committed chunk; renamed to ``.rrd``). A recording of
+    a part that started at this same update saved no later checkpoint: everything it holds is
+    logged again by this part, so it goes. Returns one note per kind of thing it tidied."""
+    notes = []
+    stale = sorted(p for p in out.glob("*.tmp") if _ATOMIC_TMP.match(p.name))
+    for p in stale:
+        p.unlink(missing_ok=True)
+    if stale:
+        notes.append(f"removed {len(stale)} temporary file(s) of an interrupted write")
+    cut = _rows_up_to(out / "metrics.jsonl", update, _jsonl_update)
+    cut += _rows_up_to(out / "log.csv", update, _csv_update)
+    if cut:
+        notes.append(f"cut {cut} log row(s) past the checkpoint's update {update}")
+    mine = recording_name(update)
+    redone = [p for p in (out / mine, out / f"{mine}.partial") if p.exists()]
+    for p in redone:
+        p.unlink()
+    if redone:
+        notes.append(f"removed {mine}: its part saved no checkpoint and this one logs it again")
+    partial = sorted(out.glob("*.rrd.partial"))
+    for p in partial:
+        os.replace(p, p.with_name(p.name.removesuffix(".partial")))
+    if partial:
+        notes.append(f"kept {len(partial)} recording(s) of a killed part (*.rrd.partial -> .rrd)")
+    return notes
+
+
 class TrainLogs:
     """The writers of one run folder; ``notes`` collects what was skipped and why."""
 
     def __init__(
-        self, out: Path, cfg: TrainConfig, resumed_update: int, quiet_notes: list[str]
+        self,
+        out: Path,
+        cfg: TrainConfig,
+        resumed_update: int,
+        quiet_notes: list[str],
+        run_id: str | None = None,
     ) -> None:
-        """Open (append to) the logs in ``out``; a resumed run writes ``train.resumeN.rrd``."""
+        """Open (append to) the logs in ``out``; a resumed run writes ``train.resumeN.rrd``
+        with the run's ``run_id`` as its Rerun recording id, so that the viewer shows the parts
+        of one run (``rerun out/*.rrd``) as one training history."""
         self.out = out
         new = not (out / "log.csv").exists()
         self.csv_file = open(out / "log.csv", "a", newline="")  # noqa: SIM115 - closed in close()
@@ -85,8 +173,12 @@ class TrainLogs:
         try:
             from viz.training import TrainingLogger
 
-            name = "train.rrd" if resumed_update == 0 else f"train.resume{resumed_update}.rrd"
-            self.rr = TrainingLogger(out / name, config=cfg.to_dict(), run_name=out.name)
+            self.rr = TrainingLogger(
+                out / recording_name(resumed_update),
+                config=cfg.to_dict(),
+                run_name=out.name,
+                recording_id=run_id,
+            )
         except ImportError:
             quiet_notes.append("rerun-sdk not installed (pip install 'mjnav[viz]'): no train.rrd")
 

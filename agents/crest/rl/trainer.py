@@ -8,12 +8,14 @@ every minibatch (DD-PPO). Rank 0 writes checkpoints, logs, the periodic val eval
 
 from __future__ import annotations
 
+import errno
 import json
 import math
 import random
 import signal
 import sys
 import time
+import uuid
 from collections import deque
 from pathlib import Path
 from typing import Any
@@ -26,7 +28,7 @@ from agents.crest.perception.wrapper import load_perception, perception_record
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.distributed import DistInfo, select_device
 from agents.crest.rl.envs import env_record, make_vec_env
-from agents.crest.rl.logs import ProgressBar, TrainLogs, window_means
+from agents.crest.rl.logs import ProgressBar, TrainLogs, tidy_run_folder, window_means
 from agents.crest.rl.monitors import Finished, PathwayWatch, TargetWatch, cache_health
 from agents.crest.rl.periodic_eval import PeriodicEval
 from agents.crest.rl.ppo import PPOSettings, RolloutStorage, update
@@ -35,9 +37,14 @@ from agents.crest.rl.profiler import Profiler, env_alone_rate
 from agents.crest.rl.rollout import Rollouts, first_carry
 from agents.crest.rl.vector import WorkerDiedError
 from mjnav.catalog import resolve_scenes
+from mjnav.fileio import atomic_write
 
 #: Exit status of a run stopped by an env worker that died once too often.
 WORKER_DIED_STATUS = 3
+#: Exit status of a run stopped by a full disk (or quota): its last complete checkpoint stays.
+DISK_FULL_STATUS = 4
+#: The errors of a write that found no space.
+_NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
 
 
 def _raise_interrupt(signum: int, frame: Any) -> None:
@@ -68,6 +75,11 @@ class Trainer:
         self.device = select_device(cfg.device, self.dist)
         self.dist.init(self.device)
         self.is_main = self.dist.rank == 0
+        #: Rerun's recording id of every part of this run (``TrainLogs``), kept in checkpoints.
+        self.run_id = str(doc.get("run_id") or uuid.uuid4()) if doc else str(uuid.uuid4())
+        #: Step of the newest complete ``last.pt`` (None: none yet), for the stop messages.
+        self.saved_step: int | None = None
+        self._resumed = doc is not None
         if cfg.torch_threads:
             torch.set_num_threads(cfg.torch_threads)
         self.scene_names = resolve_scenes(cfg.scenes)
@@ -149,7 +161,10 @@ class Trainer:
         )
 
     def save(self, name: str, elapsed: float) -> Path:
-        return ckpt.save(self.out / name, self.payload(elapsed))
+        path = ckpt.save(self.out / name, {**self.payload(elapsed), "run_id": self.run_id})
+        if name == "last.pt":
+            self.saved_step = self.step
+        return path
 
     # ------------------------------------------------------------------ periodic eval / record
     def validate(self) -> dict[str, Any]:
@@ -264,6 +279,20 @@ class Trainer:
                 f"--worker-restarts {cfg.worker_restarts}); saved {path} at step {self.step}; "
                 f"continue with: python -m agents.crest.train --out {self.out} --resume"
             )
+        except OSError as err:
+            if err.errno not in _NO_SPACE:
+                raise
+            status = DISK_FULL_STATUS
+            where = (
+                f"the last complete checkpoint is {self.out / 'last.pt'} at step {self.saved_step}"
+                if self.saved_step is not None
+                else "no checkpoint was written yet"
+            )
+            self._say(
+                f"\nerror: no space left on the device at step {self.step}: {err}\n{where}; "
+                f"free some space, then continue with: python -m agents.crest.train "
+                f"--out {self.out} --resume"
+            )
         except KeyboardInterrupt:
             status = 130
             path = self._save_on_stop(t_start)
@@ -289,8 +318,13 @@ class Trainer:
         if not self.is_main:
             return None, None
         self.out.mkdir(parents=True, exist_ok=True)
-        (self.out / "config.json").write_text(json.dumps(self.cfg.to_dict(), indent=2) + "\n")
-        logs = TrainLogs(self.out, self.cfg, self.update_idx, self.notes)
+        if self._resumed:  # what a killed part left: temporaries, log rows, partial recordings
+            self.notes += tidy_run_folder(self.out, self.update_idx)
+            if (self.out / "last.pt").is_file():
+                self.saved_step = self.step
+        with atomic_write(self.out / "config.json") as f:
+            f.write(json.dumps(self.cfg.to_dict(), indent=2) + "\n")
+        logs = TrainLogs(self.out, self.cfg, self.update_idx, self.notes, self.run_id)
         for note in self.notes:
             print(f"note: {note}", file=sys.stderr)
         return logs, None if self.quiet else ProgressBar(self.cfg, self.step)
