@@ -104,7 +104,7 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
     report["detections_over_rgb"] = ratio(report["env_detections_sps"], env_sps)
     report["vec2_over_env"] = ratio(report["vec2_sps"], env_sps)
     report["vec2_over_vec1"] = ratio(report["vec2_sps"], report["vec1_sps"])
-    for tag in ("", f"_{report.get('train_size', 64)}"):  # mjnav's vector env against one env
+    for tag in ("", "_64"):  # mjnav's vector env against one env (_64: at --train-size)
         one = report.get(f"nvec_one{tag}_sps")
         for key in ("nvec2", "nvec8"):
             report[f"{key}{tag}_over_one"] = ratio(report.get(f"{key}{tag}_sps"), one)
@@ -252,6 +252,7 @@ def _measurements(report: dict[str, Any]) -> list[str]:
             " x Maze",
         ),
         r.row(f"user loop, {split}, {small} px (resets in)", report.get("loop64_sps")),
+        r.row(f"user loop, train, {size} px (resets in)", report.get("loop_train_sps")),
         r.ms_row("reset in a compiled scene (median)", report["reset_ms"], "reset_ms"),
         r.ms_row(
             "reset building a scene not cached (median)",
@@ -275,7 +276,7 @@ def _measurements(report: dict[str, Any]) -> list[str]:
                 f"nvec{n}{tag}_over_one",
                 " x one env",
             )
-            for tag, px in (("", size), (f"_{small}", small))
+            for tag, px in (("", size), ("_64", small))
             for n in (2, 8)
         ),
         r.row("make_vec async x2 (total)", report["vec2_sps"], _x(report["vec2_over_env"], "env")),
@@ -305,7 +306,7 @@ def _details(report: dict[str, Any]) -> list[str]:
         f"env rgb step: {_fmt(report.get('env_rgb_cpu_ms'), 3)} ms of CPU (all threads) per "
         f"step, i.e. {_fmt(report.get('env_rgb_cores_busy'), 2)} cores busy while stepping",
     ]
-    for key in ("loop", "loop64"):
+    for key in ("loop", "loop64", "loop_train"):
         loop = report.get(key)
         if loop:
             lines.append(

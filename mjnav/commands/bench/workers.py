@@ -183,6 +183,8 @@ def _worker_loop(spec: BenchSpec) -> dict[str, Any]:
         _train_obs(spec),
         _user_loop(spec, "loop", spec.size),
         _user_loop(spec, "loop64", spec.train_size),
+        # The loop of a trainer (SB3, CleanRL...) on the 80 training rooms.
+        _user_loop(spec, "loop_train", spec.size, scenes="train"),
     ]
     for part in parts:
         out["samples"].update(part.pop("samples", {}))
@@ -210,8 +212,9 @@ def _train_obs(spec: BenchSpec) -> dict[str, Any]:
     return {**{k: median(v) for k, v in samples.items()}, "samples": samples}
 
 
-def _user_loop(spec: BenchSpec, key: str, size: int) -> dict[str, Any]:
-    """The user loop (``run_loop``) at `size`, in a default env over ``loop_scenes``.
+def _user_loop(spec: BenchSpec, key: str, size: int, scenes: str | None = None) -> dict[str, Any]:
+    """The user loop (``run_loop``) at `size`, in a default env over ``loop_scenes`` (or
+    `scenes`).
 
     Every scene is visited once first, untimed: a long training run has compiled each of them
     before, so only what a run pays again and again (resets, scene switches) is in the figure.
@@ -220,7 +223,7 @@ def _user_loop(spec: BenchSpec, key: str, size: int) -> dict[str, Any]:
 
     if not spec.loop_steps:
         return {f"{key}_sps": None}
-    env = gym.make(ENV_ID, scenes=loop_scenes(spec), render_size=size)
+    env = gym.make(ENV_ID, scenes=scenes or loop_scenes(spec), render_size=size)
     names = env.unwrapped.config.scene_names
     t0 = time.perf_counter()
     for i, name in enumerate(names):
@@ -314,7 +317,7 @@ def _worker_native_vec(spec: BenchSpec) -> dict[str, Any]:
     actions = action_sequence(spec.steps, spec.seed)
     out: dict[str, Any] = {"samples": {}}
     for size in dict.fromkeys((spec.size, spec.train_size)):
-        tag = "" if size == spec.size else f"_{size}"
+        tag = "" if size == spec.size else "_64"  # the train size, named as loop64
         kwargs = env_kwargs(spec, ("rgb", "target"), size=size)
         one = gym.make(ENV_ID, **kwargs)
         vecs = {k: ObjectNavVectorEnv(n, **kwargs) for k, n in NATIVE_VECS.items()}

@@ -119,6 +119,8 @@ TARGET_ROWS = {
     "switch_ms": "reset building a scene not cached (median)",
     "switch_kept_ms": "reset into another kept scene (median)",
     "switch_cold_ms": "reset into a first-built scene",
+    "nvec8_over_one": "mjnav vector env, 8 envs, 32 px (total)",
+    "nvec8_64_over_one": "mjnav vector env, 8 envs, 16 px (total)",
 }
 
 
