@@ -40,6 +40,16 @@ class RecordingPathError(OSError):
     """The recording cannot be written at the requested path."""
 
 
+class RecordingWriteError(RecordingPathError):
+    """The file sink stopped taking data (a full disk, a file-size limit): the file holds the
+    episodes committed before, readable as ``<path>.partial``."""
+
+
+#: Seconds a commit waits for Rerun's file sink. A flush takes milliseconds; one that does not end
+#: means the sink failed (rerun logs the OS error and then never completes the flush).
+FLUSH_TIMEOUT_S = float(os.environ.get("MJNAV_RRD_FLUSH_TIMEOUT", "60"))
+
+
 def check_output_path(path: str | os.PathLike[str]) -> Path:
     """Check that an ``.rrd`` file can be created at `path`, creating missing parent folders.
 
@@ -158,8 +168,19 @@ class RrdWriter:
         pending, self._pending = self._pending, []
         for times, entity, data, static in pending:
             self._send(times, entity, data, static)
-        self.rec.flush()
+        self._flush()
         self.units += 1
+
+    def _flush(self) -> None:
+        try:
+            self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
+        except Exception as err:  # rerun raises its own error type on the timeout
+            self.closed = True  # the sink is gone: close() must not wait on it again
+            raise RecordingWriteError(
+                f"cannot write the recording {self.partial_path}: Rerun's file sink took no data "
+                f"for {FLUSH_TIMEOUT_S:.0f} s (a full disk? rerun's log above says why); the "
+                f"{self.units} episodes committed before are in {self.partial_path}"
+            ) from err
 
     def discard(self) -> None:
         """Drop the buffered log calls (an incomplete episode)."""
@@ -171,7 +192,7 @@ class RrdWriter:
             return
         self.closed = True
         self.discard()
-        self.rec.flush()
+        self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
         # disconnect() finalizes the file sink (writes the footer and closes the file).
         self.rec.disconnect()
         os.replace(self.partial_path, self.path)

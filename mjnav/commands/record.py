@@ -333,6 +333,9 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
     except ValueError as err:  # --min-optimal found no start; the file keeps what came before
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except RecordingPathError as err:  # the disk filled: the committed episodes stay readable
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     print(done, file=sys.stderr)
     return 130 if done.interrupted else 0
 

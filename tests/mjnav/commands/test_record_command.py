@@ -133,3 +133,42 @@ def test_min_optimal_records_only_long_episodes(tmp_path, monkeypatch, capsys):
     assert "no start with optimal length >= 500 in 3 draws" in capsys.readouterr().err
     verify(bad)
     assert record_cli.main(["--out", str(bad), "--min-optimal", "-1"]) == 2
+
+
+def test_a_full_disk_keeps_the_committed_episodes_and_says_so(tmp_path):
+    """The disk fills mid-recording (a file-size limit stands in for it): ``mjnav record`` stops
+    with exit status 1 and a message naming the file (Rerun's sink would otherwise wait forever
+    on a flush it can no longer finish), and the episodes committed before are readable."""
+    import os
+    import resource
+    import signal
+    import warnings
+
+    path = tmp_path / "full.rrd"
+
+    def limited() -> None:  # in the child, before exec: writes past 250 kB fail with EFBIG
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (250_000, 250_000))
+
+    env = {**os.environ, "PYTHONPATH": str(REPO), "MJNAV_RRD_FLUSH_TIMEOUT": "5"}
+    env["MJNAV_CACHE_DIR"] = ""  # no other file of the run may meet the limit
+    argv = ["record", "--scenes", "kitchen_01", "--episodes", "8", "--size", "32", "--quiet"]
+    res = subprocess.run(
+        [sys.executable, "-m", "mjnav", *argv, "--out", str(path)],
+        env=env,
+        preexec_fn=limited,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert res.returncode == 1, res.stderr[-2000:]
+    assert f"cannot write the recording {path}.partial" in res.stderr
+    partial = Path(f"{path}.partial")
+    assert partial.exists() and not path.exists()
+    committed = int(res.stderr.split("the ")[-1].split(" episodes committed")[0])
+    assert committed >= 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # a file cut short: rerun reads what is whole
+        data = read_rrd(partial)
+    episodes = set(data["/world/agent/camera/rgb"]["episode"])
+    assert set(range(committed)) <= episodes
