@@ -50,6 +50,10 @@ def set_rng_state(state: dict[str, Any], np_rng: np.random.Generator) -> None:
         torch.cuda.set_rng_state_all(state["cuda"])
 
 
+#: Bytes per write of a checkpoint file (a fault in any one of them must leave the old file).
+_WRITE_CHUNK = 1 << 16
+
+
 def save(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
     """Write ``payload`` to ``path`` atomically: a temp file next to it, then ``os.replace``.
 
@@ -62,7 +66,9 @@ def save(path: str | os.PathLike[str], payload: dict[str, Any]) -> Path:
     torch.save({"format": FORMAT, "version": VERSION, **payload}, buf)
     try:
         with atomic_write(path, "wb", fsync=True) as f:
-            f.write(buf.getbuffer())
+            view = buf.getbuffer()
+            for at in range(0, len(view), _WRITE_CHUNK):
+                f.write(view[at : at + _WRITE_CHUNK])
     except OSError as err:
         raise OSError(
             err.errno, f"cannot write checkpoint {path}: {err.strerror or err} (it is unchanged)"

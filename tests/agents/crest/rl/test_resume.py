@@ -179,7 +179,7 @@ def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, 
 
     def payload(step: int) -> dict:
         g = torch.Generator().manual_seed(step)
-        model = {f"w{i}": torch.randn(64, 64, generator=g) for i in range(4)}
+        model = {f"w{i}": torch.randn(160, 160, generator=g) for i in range(4)}
         return {"variant": "crest", "model_config": {}, "train_config": {}, "env": {},
                 "model": model, "step": step}  # fmt: skip
 
