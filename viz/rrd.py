@@ -12,6 +12,7 @@ disk in ``<path>.partial`` (valid, without footer).
 from __future__ import annotations
 
 import atexit
+import contextlib
 import os
 import uuid
 import weakref
@@ -176,6 +177,10 @@ class RrdWriter:
             self.rec.flush(timeout_sec=FLUSH_TIMEOUT_S)
         except Exception as err:  # rerun raises its own error type on the timeout
             self.closed = True  # the sink is gone: close() must not wait on it again
+            # Detach the failed file sink: disconnecting it (at the stream's __del__ too) would
+            # wait forever. The file keeps what the sink wrote before it failed.
+            with contextlib.suppress(Exception):
+                self.rec.memory_recording()
             raise RecordingWriteError(
                 f"cannot write the recording {self.partial_path}: Rerun's file sink took no data "
                 f"for {FLUSH_TIMEOUT_S:.0f} s (a full disk? rerun's log above says why); the "
