@@ -172,3 +172,55 @@ def test_a_full_disk_keeps_the_committed_episodes_and_says_so(tmp_path):
         data = read_rrd(partial)
     episodes = set(data["/world/agent/camera/rgb"]["episode"])
     assert set(range(committed)) <= episodes
+
+
+def test_sigkills_at_random_moments_keep_every_committed_episode(tmp_path):
+    """``mjnav record`` SIGKILLed at random moments, ``MJNAV_KILLS`` times (3 here, 50 in ``make
+    soak``): each ``.partial`` file reads back, and every episode in it but the last (the one
+    being written when the kill came) has exactly the frames of the same episode recorded
+    without a kill."""
+    import os
+    import random
+    import signal
+    import time
+    import warnings
+
+    kills = int(os.environ.get("MJNAV_KILLS", "3"))
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    argv = ["record", "--scenes", "kitchen_01", "--episodes", "40", "--size", "32"]
+    argv += ["--map-size", "64", "--quiet", "--seed", "5"]
+    cmd = [sys.executable, "-m", "mjnav", *argv]
+
+    def frames(path: Path) -> dict[int, int]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # a killed file has no footer
+            data = read_rrd(path)  # the file reads back, whenever the kill came
+        rgb = data.get("/world/agent/camera/rgb", {}).get("episode", [])
+        return {e: rgb.count(e) for e in set(rgb)}
+
+    whole = tmp_path / "whole.rrd"
+    subprocess.run([*cmd, "--out", str(whole)], env=env, check=True, timeout=600)
+    want = frames(whole)
+    rng, cut, finished = random.Random(33), 0, 0
+    for k in range(kills):
+        path = tmp_path / f"killed{k}.rrd"
+        partial = Path(f"{path}.partial")
+        proc = subprocess.Popen([*cmd, "--out", str(path)], env=env, stderr=subprocess.DEVNULL)
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not (partial.exists() and partial.stat().st_size):
+            time.sleep(0.01)
+        time.sleep(rng.uniform(0.0, 4.0))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        if path.exists():  # it finished before the kill
+            finished += 1
+            continue
+        got = frames(partial)
+        if not got:  # killed before its first episode was committed
+            continue
+        last = max(got)
+        assert {e: n for e, n in got.items() if e < last} == {e: want[e] for e in range(last)}, k
+        assert got[last] <= want[last]
+        cut += got[last] < want[last]
+    print(f"{kills} kills of mjnav record: {finished} came after the end, {cut} cut an episode")
+    assert finished < kills
