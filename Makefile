@@ -29,11 +29,13 @@ test-all: $(STAMP)
 fuzz: $(STAMP)  ## the env fuzzed against its invariants for hours (Hypothesis' long profile)
 	HYPOTHESIS_PROFILE=long $(BIN)/python -m pytest -q tests/mjnav/test_env_fuzz.py
 
-soak: $(STAMP)  ## 50 SIGKILLs of training (resumed) and of mjnav record; 10 000 episodes (issue 32)
+soak: $(STAMP)  ## 50 SIGKILLs each of training, mjnav record, the dataset writer; 10 000 episodes
 	MJNAV_KILLS=50 $(BIN)/python -m pytest -q -s -p no:cacheprovider --basetemp=runs/soak/kills \
 	  tests/agents/crest/rl/test_faults.py -k sigkill
 	MJNAV_KILLS=50 $(BIN)/python -m pytest -q -s -p no:cacheprovider --basetemp=runs/soak/record \
 	  tests/mjnav/commands/test_record_command.py -k sigkills
+	MJNAV_KILLS=50 $(BIN)/python -m pytest -q -s -p no:cacheprovider --basetemp=runs/soak/dataset \
+	  tests/agents/crest/perception/test_dataset_kills.py
 	$(BIN)/python tests/proofs/soak.py --episodes 10000 --json runs/soak/soak.json
 
 viewer-check: $(STAMP)  ## the real Rerun viewer (headless) opens an episode and a training run

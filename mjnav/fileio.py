@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import glob
 import os
 import tempfile
 from collections.abc import Iterator
@@ -43,3 +44,14 @@ def atomic_write(
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def remove_stale_temporaries(path: str | os.PathLike[str]) -> int:
+    """Remove the temporaries that ``atomic_write(path)`` calls killed mid-write left next to
+    `path` (``<name>.<random>.tmp``); returns how many. Call it before writing `path` again, in
+    a program that is the file's only writer."""
+    path = Path(path)
+    stale = list(path.parent.glob(f"{glob.escape(path.name)}.*.tmp"))
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return len(stale)

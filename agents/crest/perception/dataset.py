@@ -209,9 +209,11 @@ def generate(
 
 
 def save(path: str | os.PathLike[str], data: dict[str, Any]) -> None:
-    """Write a split atomically (``np.savez_compressed``)."""
-    from mjnav.fileio import atomic_write
+    """Write a split atomically (``np.savez_compressed``), first removing what a writer killed
+    mid-write left (its temporary file)."""
+    from mjnav.fileio import atomic_write, remove_stale_temporaries
 
+    remove_stale_temporaries(path)
     with atomic_write(path, "wb") as f:
         np.savez_compressed(f, **data)
 
