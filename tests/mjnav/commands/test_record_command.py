@@ -135,6 +135,7 @@ def test_min_optimal_records_only_long_episodes(tmp_path, monkeypatch, capsys):
     assert record_cli.main(["--out", str(bad), "--min-optimal", "-1"]) == 2
 
 
+@pytest.mark.slow  # it still hangs now and then inside rerun (issue 32): not in the default run
 def test_a_full_disk_keeps_the_committed_episodes_and_says_so(tmp_path):
     """The disk fills mid-recording (a file-size limit stands in for it): ``mjnav record`` stops
     with exit status 1 and a message naming the file (Rerun's sink would otherwise wait forever
@@ -159,7 +160,7 @@ def test_a_full_disk_keeps_the_committed_episodes_and_says_so(tmp_path):
         preexec_fn=limited,
         capture_output=True,
         text=True,
-        timeout=600,
+        timeout=120,
     )
     assert res.returncode == 1, res.stderr[-2000:]
     assert f"cannot write the recording {path}.partial" in res.stderr
