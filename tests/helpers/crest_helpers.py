@@ -4,6 +4,7 @@ tests/helpers on sys.path)."""
 
 from __future__ import annotations
 
+import errno
 from typing import Any
 
 import numpy as np
@@ -129,3 +130,25 @@ def random_detector(size: int = 32, seed: int = 0) -> Any:
 
     torch.manual_seed(seed)
     return Detector(DetectorNet(DetectorConfig(image_size=size)))
+
+
+class FullDisk:
+    """A file whose ``n``-th write raises ENOSPC (``n`` None: counts the writes)."""
+
+    def __init__(self, f, n: int | None, counter: list[int]) -> None:
+        self._f, self._n, self._counter = f, n, counter
+
+    def write(self, data):
+        self._counter[0] += 1
+        if self._n is not None and self._counter[0] >= self._n:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return self._f.write(data)
+
+    def __getattr__(self, name):
+        return getattr(self._f, name)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return self._f.__exit__(*exc)

@@ -8,7 +8,6 @@ keep ``--resume`` from continuing from the last complete checkpoint.
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import random
@@ -22,7 +21,7 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from crest_helpers import TINY_TRAIN_ARGV  # noqa: E402
+from crest_helpers import TINY_TRAIN_ARGV, FullDisk  # noqa: E402
 from testpaths import REPO  # noqa: E402
 
 from agents.crest import train  # noqa: E402
@@ -37,28 +36,6 @@ def _metrics(out: Path) -> list[dict]:
     return [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
 
 
-class _FullAfter:
-    """A file whose writes raise ENOSPC once ``budget[0]`` writes have gone through."""
-
-    def __init__(self, f, budget):
-        self._f, self._budget = f, budget
-
-    def write(self, data):
-        if self._budget[0] <= 0:
-            raise OSError(errno.ENOSPC, "No space left on device")
-        self._budget[0] -= 1
-        return self._f.write(data)
-
-    def __getattr__(self, name):
-        return getattr(self._f, name)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self._f.close()
-
-
 def test_a_full_disk_stops_the_run_with_its_last_checkpoint_and_the_resume_command(
     tmp_path, monkeypatch, capsys
 ):
@@ -71,7 +48,7 @@ def test_a_full_disk_stops_the_run_with_its_last_checkpoint_and_the_resume_comma
         saves["n"] += 1
         if saves["n"] == 3:  # the third checkpoint finds the disk full at its first write
             monkeypatch.setattr(
-                fileio.os, "fdopen", lambda *a, **k: _FullAfter(real_fdopen(*a, **k), [0])
+                fileio.os, "fdopen", lambda *a, **k: FullDisk(real_fdopen(*a, **k), 1, [0])
             )
         try:
             return real_save(path, payload)

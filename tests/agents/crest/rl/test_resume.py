@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from crest_helpers import TINY_TRAIN_ARGV
+from crest_helpers import TINY_TRAIN_ARGV, FullDisk
 
 from agents.crest import train
 from agents.crest.rl import checkpoint as ckpt
@@ -146,30 +146,6 @@ def test_equal_success_with_better_spl_replaces_best_an_exact_tie_does_not(tmp_p
     assert np.isclose(ckpt.load(out / "last.pt")["best_val"]["spl"], 0.3)
 
 
-class _FullDisk:
-    """A file whose ``n``-th write raises ENOSPC (``n`` None: counts the writes)."""
-
-    def __init__(self, f, n: int | None, counter: list[int]) -> None:
-        self._f, self._n, self._counter = f, n, counter
-
-    def write(self, data):
-        self._counter[0] += 1
-        if self._n is not None and self._counter[0] >= self._n:
-            import errno
-
-            raise OSError(errno.ENOSPC, "No space left on device")
-        return self._f.write(data)
-
-    def __getattr__(self, name):
-        return getattr(self._f, name)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return self._f.__exit__(*exc)
-
-
 def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, monkeypatch):
     """A full disk at every one of a checkpoint's writes, in turn (issue 32): the save raises,
     the previous ``last.pt`` loads as it was, and no temporary file is left behind."""
@@ -188,7 +164,7 @@ def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, 
     real_fdopen = os.fdopen
     counter = [0]
     monkeypatch.setattr(
-        fileio.os, "fdopen", lambda *a, **k: _FullDisk(real_fdopen(*a, **k), None, counter)
+        fileio.os, "fdopen", lambda *a, **k: FullDisk(real_fdopen(*a, **k), None, counter)
     )
     ckpt.save(tmp_path / "count.pt", payload(2))
     writes = counter[0]
@@ -196,7 +172,7 @@ def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, 
     for n in range(1, writes + 1):
         counter[0] = 0
         monkeypatch.setattr(
-            fileio.os, "fdopen", lambda *a, n=n, **k: _FullDisk(real_fdopen(*a, **k), n, counter)
+            fileio.os, "fdopen", lambda *a, n=n, **k: FullDisk(real_fdopen(*a, **k), n, counter)
         )
         # torch's zip writer may report the failed write as its own RuntimeError.
         with pytest.raises((OSError, RuntimeError)):
