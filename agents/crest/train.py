@@ -32,8 +32,9 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
     """The argument parser; ``prog`` is the name shown in usage and help."""
     p = argparse.ArgumentParser(
         prog=prog,
-        description="Train a CResT variant with recurrent PPO on mjnav (one stage, from scratch). "
-        "Run under `torchrun --nproc-per-node N` for data-parallel training.",
+        description="Train a CResT variant with recurrent PPO on mjnav (one stage, from "
+        "scratch, or from another run's weights with --init-from). Run under "
+        "`torchrun --nproc-per-node N` for data-parallel training.",
     )
     p.add_argument(
         "--preset",

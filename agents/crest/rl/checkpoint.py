@@ -17,6 +17,7 @@ from gymnasium import spaces
 from agents.crest.model.config import CrestConfig
 from agents.crest.model.factory import build_policy, config_dict
 from agents.crest.model.policy import CrestPolicy
+from agents.crest.repo import file_sha256
 from mjnav.fileio import atomic_write
 
 #: Marks a file as ours (a stray ``.pt`` gets a clear error, not a KeyError).
@@ -180,7 +181,16 @@ def restore(
 
 
 #: What ``export`` keeps: enough to evaluate, record and fine-tune from (not to ``--resume``).
-_EXPORTED = (*_REQUIRED, "step", "update", "episodes", "best_val", "elapsed_s", "world_size")
+_EXPORTED = (
+    *_REQUIRED,
+    "step",
+    "update",
+    "episodes",
+    "best_val",
+    "elapsed_s",
+    "world_size",
+    "init",
+)
 
 
 def export(
@@ -258,3 +268,64 @@ def build_from_checkpoint(
             f"config: {str(err).splitlines()[0]}"
         ) from err
     return policy
+
+
+#: The one weight a learned-detector network has wider than a ground-truth one: the detection
+#: tokens' projection, whose input is ``[appearance, row, indicator]`` (appearance first:
+#: ``LocalFeatureEmbedding``). The ground-truth detector has no appearance vectors.
+_TOKEN_PROJECTION = "encoder.local_feature.proj.weight"
+
+
+def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) -> dict[str, Any]:
+    """Start ``policy``'s weights from another run's checkpoint (``--init-from``).
+
+    Every weight is copied by name. A ground-truth run's checkpoint also starts a network that
+    reads a learned detector: its token projection gets zero weights for the appearance
+    columns, so the new network computes exactly what the old one did on the same detection
+    rows, and learns from there what the appearance vectors add. The optimiser, counters and
+    RNG start fresh: this is a new run, not a resume.
+
+    Returns:
+        What the run records about its start (path, sha256, variant and step of the source).
+
+    Raises:
+        CheckpointError: unreadable file, another variant, or a network of other names or shapes.
+    """
+    doc = load(path)
+    if doc["variant"] != variant:
+        raise CheckpointError(
+            f"--init-from {path} is a {doc['variant']!r} checkpoint; this run trains {variant!r}"
+        )
+    src, dst = doc["model"], policy.state_dict()
+    missing, extra = sorted(set(dst) - set(src)), sorted(set(src) - set(dst))
+    if missing or extra:
+        raise CheckpointError(
+            f"--init-from {path} is another network: it lacks {missing[:3]} and has {extra[:3]} "
+            "(the model settings must match the run's, e.g. num_layers, lstm_layers)"
+        )
+    weights: dict[str, torch.Tensor] = {}
+    for name, want in dst.items():
+        have = src[name]
+        if have.shape == want.shape:
+            weights[name] = have
+        elif (
+            name == _TOKEN_PROJECTION
+            and have.dim() == want.dim() == 2
+            and have.shape[0] == want.shape[0]
+            and have.shape[1] < want.shape[1]
+        ):
+            pad = torch.zeros(want.shape[0], want.shape[1] - have.shape[1], dtype=have.dtype)
+            weights[name] = torch.cat([pad, have], dim=1)
+        else:
+            raise CheckpointError(
+                f"--init-from {path}: weight {name} is {tuple(have.shape)} there and "
+                f"{tuple(want.shape)} in this run's network (the model settings must match)"
+            )
+    policy.load_state_dict(weights)
+    return {
+        "path": str(path),
+        "sha256": file_sha256(path),
+        "variant": doc["variant"],
+        "step": int(doc.get("step", 0)),
+        "perception": doc["env"].get("perception", "gt"),
+    }

@@ -78,6 +78,13 @@ class TrainConfig:
         "(agents.crest.perception.wrapper.PoseCache; the observations are the same with or "
         "without it); 0 runs the detector on every frame",
     )
+    init_from: str | None = option(
+        None,
+        "start the weights from this checkpoint (a run's last.pt or an exported file) instead "
+        "of from scratch; optimiser and counters start fresh. A ground-truth run's checkpoint "
+        "starts a learned-perception run too: the appearance inputs start at zero weight "
+        "(agents.crest.rl.checkpoint.initialise)",
+    )
     max_episode_steps: int | None = option(
         None, "step limit per episode (None: 100, 200 in living rooms)"
     )
@@ -155,6 +162,10 @@ class TrainConfig:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "model", dict(self.model))
+        if self.init_from is not None and (
+            not isinstance(self.init_from, str) or not self.init_from
+        ):
+            raise ValueError(f"init_from must be a checkpoint path or None, got {self.init_from!r}")
         if not isinstance(self.perception, str) or not self.perception:
             raise ValueError(
                 f"perception must be 'gt' or a detector file path, got {self.perception!r}"
@@ -301,7 +312,13 @@ def budget_used(cfg: TrainConfig, step: int, episodes: int, minutes: float) -> f
 PRESETS: dict[str, TrainConfig] = {"quick": QUICK, "cpu": CPU, "paper": PAPER}
 
 #: Fields that fix the network or its inputs: a checkpoint cannot be resumed with others.
-STRUCTURAL_FIELDS: tuple[str, ...] = ("variant", "model", "render_size", "perception")
+STRUCTURAL_FIELDS: tuple[str, ...] = (
+    "variant",
+    "model",
+    "render_size",
+    "perception",
+    "init_from",
+)
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:

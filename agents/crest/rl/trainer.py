@@ -108,8 +108,12 @@ class Trainer:
             self.step = self.update_idx = self.episodes = 0
             self.best_val: dict[str, float] = ckpt.Progress().best_val
             self.elapsed0 = 0.0
+            #: Where the weights started (``--init-from``; None: from scratch), in checkpoints.
+            self.init: dict[str, Any] | None = doc.get("init") if doc else None
             if doc is not None:
                 self._restore(doc)
+            elif cfg.init_from:
+                self.init = ckpt.initialise(self.policy, cfg.init_from, cfg.variant)
             if stop_at is not None and stop_at <= self.step:
                 raise ValueError(
                     f"--stop-at {stop_at} is not ahead of the checkpoint, which is at step "
@@ -161,7 +165,10 @@ class Trainer:
         )
 
     def save(self, name: str, elapsed: float) -> Path:
-        path = ckpt.save(self.out / name, {**self.payload(elapsed), "run_id": self.run_id})
+        extra: dict[str, Any] = {"run_id": self.run_id}
+        if self.init is not None:
+            extra["init"] = self.init
+        path = ckpt.save(self.out / name, {**self.payload(elapsed), **extra})
         if name == "last.pt":
             self.saved_step = self.step
         return path

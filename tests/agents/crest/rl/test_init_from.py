@@ -1,0 +1,121 @@
+"""agents.crest.train --init-from: a new run that starts from another run's weights
+(``agents.crest.rl.checkpoint.initialise``), among them a ground-truth run starting a run from
+pixels."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from crest_helpers import TINY_TRAIN_ARGV, random_detector
+
+import mjnav
+from agents.crest import train
+from agents.crest.agent import policy_space
+from agents.crest.repo import file_sha256
+from agents.crest.rl import checkpoint as ckpt
+from agents.crest.rl import trainer as trainer_mod
+
+TINY = TINY_TRAIN_ARGV
+
+
+def _trainer_from(argv: list[str]) -> trainer_mod.Trainer:
+    args = train.build_parser().parse_args(argv)
+    cfg, doc = train._resolve_config(args)
+    return trainer_mod.Trainer(cfg, Path(args.out), doc, quiet=True)
+
+
+def _close(t: trainer_mod.Trainer) -> None:
+    t.envs.close()
+    t.dist.close()
+
+
+@pytest.fixture(scope="module")
+def gt_run(tmp_path_factory) -> Path:
+    """A ground-truth run of one update: its last.pt."""
+    out = tmp_path_factory.mktemp("gt") / "run"
+    assert train.main([*TINY, "--out", str(out), "--total-steps", "16"]) == 0
+    return out / "last.pt"
+
+
+def test_a_ground_truth_run_starts_a_run_from_pixels_that_acts_as_it_did(gt_run, tmp_path):
+    """The pixel run's network, started from the ground-truth weights, gives the ground-truth
+    network's LSTM inputs on the same detection rows whatever the appearance vectors are: the
+    appearance columns start at zero and every other weight is copied."""
+    det_path = random_detector().save(tmp_path / "det.pt")
+    out = tmp_path / "pixels"
+    argv = [*TINY, "--out", str(out), "--total-steps", "32", "--perception", str(det_path)]
+    t = _trainer_from([*argv, "--init-from", str(gt_run)])
+    try:
+        src = ckpt.load(gt_run)
+        gt_policy = ckpt.build_from_checkpoint(
+            src, policy_space(src), gym.spaces.Discrete(len(mjnav.Action))
+        )
+        weights = t.policy.state_dict()
+        for name, w in src["model"].items():
+            if name == "encoder.local_feature.proj.weight":
+                extra = weights[name].shape[1] - w.shape[1]
+                assert extra == t.detector.appearance_dim
+                assert torch.equal(
+                    weights[name][:, :extra], torch.zeros_like(weights[name][:, :extra])
+                )
+                assert torch.equal(weights[name][:, extra:], w)
+            else:
+                assert torch.equal(weights[name], w), name
+        assert t.init["sha256"] == file_sha256(gt_run)
+        assert (t.step, t.update_idx, t.episodes) == (0, 0, 0)  # a new run, not a resume
+
+        keys = ("rgb", "target", "detections")
+        env = gym.make(mjnav.ENV_ID, scenes="bathroom_07", render_size=32, observations=keys)
+        try:
+            obs, _ = env.reset(seed=3)
+        finally:
+            env.close()
+        rng = np.random.default_rng(0)  # any appearance vectors
+        pixel_obs = {k: obs[k] for k in ("rgb", "target", "detections")}
+        pixel_obs["detection_features"] = rng.normal(
+            size=t.envs.single_observation_space["detection_features"].shape
+        ).astype(np.float32)
+        gt_obs = {k: obs[k] for k in ("rgb", "target", "detections")}
+        batch = lambda o: {k: np.asarray(v)[None] for k, v in o.items()}  # noqa: E731
+        gt_policy.eval()
+        t.policy.eval()
+        with torch.no_grad():
+            want = gt_policy.encode(batch(gt_obs))
+            got = t.policy.encode(batch(pixel_obs))
+        torch.testing.assert_close(got, want, rtol=0, atol=1e-6)
+    finally:
+        _close(t)
+    # The run trains, records where it started, and a resume keeps that record.
+    assert train.main([*argv, "--init-from", str(gt_run)]) == 0
+    doc = ckpt.load(out / "last.pt")
+    assert doc["init"]["path"] == str(gt_run) and doc["init"]["perception"] == "gt"
+    assert doc["train_config"]["init_from"] == str(gt_run)
+    assert train.main([*argv, "--resume", "--total-steps", "48"]) == 0
+    assert ckpt.load(out / "last.pt")["init"] == doc["init"]
+
+
+def test_init_from_a_checkpoint_of_another_network_says_what_differs(gt_run, tmp_path, capsys):
+    base = [*TINY, "--out", str(tmp_path / "r"), "--total-steps", "16", "--init-from", str(gt_run)]
+    assert train.main([*base, "--variant", "savn"]) == 2
+    assert "is a 'crest' checkpoint; this run trains 'savn'" in capsys.readouterr().err
+    assert train.main([*base, "--model", "lstm_layers=2"]) == 2
+    err = capsys.readouterr().err
+    assert "is another network" in err and "lstm" in err
+    assert train.main([*base, "--model", "lstm_hidden=48"]) == 2
+    assert "the model settings must match" in capsys.readouterr().err
+    missing = [*TINY, "--out", str(tmp_path / "m"), "--init-from", str(tmp_path / "nope.pt")]
+    assert train.main(missing) == 2
+    assert "nope.pt" in capsys.readouterr().err
+
+
+def test_a_resume_cannot_change_where_the_run_started(gt_run, tmp_path, capsys):
+    out = tmp_path / "run"
+    assert train.main([*TINY, "--out", str(out), "--total-steps", "16"]) == 0
+    resume = [*TINY, "--out", str(out), "--resume", "--init-from", str(gt_run)]
+    assert train.main(resume) == 2
+    err = capsys.readouterr().err
+    assert "cannot resume" in err and "init_from" in err
