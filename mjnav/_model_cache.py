@@ -6,8 +6,9 @@ A model is stored as MuJoCo's binary ``.mjb`` under ``$MJNAV_CACHE_DIR`` (defaul
 everything that decides a scene's model: the MuJoCo and dm_control versions, the source of the
 layout, composition and catalogue code, the prefab MJCF files and the rule values the composer
 reads. Change any of them and the old folder is no longer read. ``MJNAV_CACHE_DIR=""`` turns
-the cache off. Files are written atomically; one that cannot be read is compiled again and
-replaced. Only scenes with a recipe (``Scene.key``) are stored.
+the cache off. Files are written atomically and end in a SHA-256 of the model bytes: one that
+cannot be read, or whose bytes changed on disk (MuJoCo loads a flipped byte without a word), is
+compiled again and replaced. Only scenes with a recipe (``Scene.key``) are stored.
 """
 
 from __future__ import annotations
@@ -21,6 +22,9 @@ import mujoco
 import numpy as np
 
 from mjnav.fileio import atomic_write
+
+#: Version of the stored files' layout (2: the mjb bytes and their digest), in the fingerprint.
+_FILE_FORMAT = 2
 
 #: The modules whose source decides a composed scene (besides the prefab files).
 _SOURCES = ("catalog.py", "rules.py", "scenes.py", "geometry.py", "_dm.py", "layout")
@@ -67,7 +71,7 @@ def fingerprint() -> str:
     from mjnav import rules, scenes
 
     values = (rules.FOV_Y_DEG, scenes.EYE_HEIGHT, scenes.AGENT_RADIUS, scenes.OFFSCREEN_SIZE)
-    text = f"{_versions()}/{_source_digest()}/{values!r}"
+    text = f"{_FILE_FORMAT}/{_versions()}/{_source_digest()}/{values!r}"
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
@@ -79,13 +83,27 @@ def _path(key: tuple) -> Path | None:
     return root / "models" / fingerprint() / f"{name}-{attempt}.mjb"
 
 
+#: Marks the digest that ends every stored file (``<mjb bytes><_TRAILER><sha256 of them>``).
+_TRAILER = b"MJNAV-SHA256"
+_DIGEST = 32
+
+
 def load(key: tuple | None) -> mujoco.MjModel | None:
-    """The stored model of recipe ``key``, or None (none stored, cache off, unreadable file)."""
+    """The stored model of recipe ``key``, or None (none stored, cache off, unreadable file, or
+    bytes that no longer match their digest)."""
     try:
         path = _path(key) if key is not None else None
         if path is None or not path.is_file():
             return None
-        return mujoco.MjModel.from_binary_path(str(path))
+        data = path.read_bytes()
+        body, mark, digest = (
+            data[: -_DIGEST - len(_TRAILER)],
+            data[-_DIGEST - len(_TRAILER) : -_DIGEST],
+            data[-_DIGEST:],
+        )
+        if mark != _TRAILER or hashlib.sha256(body).digest() != digest:
+            return None  # truncated, edited, bit rot, or a file of an older mjnav
+        return mujoco.MjModel.from_binary_path("model.mjb", {"model.mjb": body})
     except Exception:  # unreadable (permissions), truncated or foreign: compiled again
         return None
 
@@ -98,7 +116,8 @@ def store(key: tuple | None, model: mujoco.MjModel) -> None:
             return
         buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
         mujoco.mj_saveModel(model, None, buffer)
+        body = buffer.tobytes()
         with atomic_write(path, "wb") as f:
-            f.write(buffer.tobytes())
+            f.write(body + _TRAILER + hashlib.sha256(body).digest())
     except OSError:
         pass

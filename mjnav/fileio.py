@@ -1,9 +1,11 @@
-"""Atomic file writes: readers see the old file or the new one, never a half-written one."""
+"""Files: atomic writes (readers see the old file or the new one, never a half-written one), and
+reads that name the file and the problem when its contents are bad (``BadFileError``)."""
 
 from __future__ import annotations
 
 import contextlib
 import glob
+import json
 import os
 import tempfile
 from collections.abc import Iterator
@@ -55,3 +57,37 @@ def remove_stale_temporaries(path: str | os.PathLike[str]) -> int:
     for p in stale:
         p.unlink(missing_ok=True)
     return len(stale)
+
+
+class BadFileError(ValueError):
+    """A file whose contents cannot be used: the message names the file, what is wrong with it,
+    and what was expected (a ValueError, so callers that catch those report it unchanged)."""
+
+    def __init__(self, path: str | os.PathLike[str], problem: str, expected: str = "") -> None:
+        self.path, self.problem = Path(path), problem
+        super().__init__(f"{path}: {problem}" + (f" (expected {expected})" if expected else ""))
+
+
+def read_json(path: str | os.PathLike[str], expected: str) -> Any:
+    """The JSON document in ``path``.
+
+    Args:
+        path: The file.
+        expected: What the file should be, for the error (e.g. "an episode list").
+
+    Raises:
+        FileNotFoundError: no such file.
+        BadFileError: empty, not UTF-8 text, or not JSON (with the line and column).
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    if not data.strip():
+        raise BadFileError(path, "the file is empty", expected)
+    try:
+        return json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as err:
+        raise BadFileError(path, f"not UTF-8 text (byte {err.start})", expected) from None
+    except json.JSONDecodeError as err:
+        raise BadFileError(
+            path, f"not JSON (line {err.lineno}, column {err.colno}: {err.msg})", expected
+        ) from None

@@ -9,13 +9,17 @@ from __future__ import annotations
 import argparse
 import io
 import os
+import sys
 from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw
 from rerun.chunk import RrdReader
 
+from mjnav.fileio import BadFileError
 from viz.scene import category_colors
+
+_EXPECTED = "a recording of episodes made by viz (mjnav record, RerunRecorder)"
 
 _COLUMNS = {
     "/world/agent/camera/rgb": "EncodedImage:blob",
@@ -29,7 +33,11 @@ _COLUMNS = {
 def _latest(path: str | os.PathLike[str], tick: int | None) -> dict[str, Any]:
     """Per entity of interest, the latest value at or before `tick` on the ``step`` timeline."""
     best: dict[str, tuple[int, Any]] = {}
-    for chunk in RrdReader(path).stream():
+    try:
+        chunks = list(RrdReader(path).stream())  # a truncated file reads up to its last message
+    except (RuntimeError, ValueError) as err:  # empty, not an .rrd, no recording in it
+        raise BadFileError(path, str(err).splitlines()[0], _EXPECTED) from None
+    for chunk in chunks:
         column = _COLUMNS.get(chunk.entity_path)
         if column is None:
             continue
@@ -43,6 +51,10 @@ def _latest(path: str | os.PathLike[str], tick: int | None) -> dict[str, Any]:
                 continue
             if chunk.entity_path not in best or step >= best[chunk.entity_path][0]:
                 best[chunk.entity_path] = (step, value[0])
+    missing = [e for e in ("/world/agent/camera/rgb", "/map/image") if e not in best]
+    if missing:
+        at = "" if tick is None else f" at or before step tick {tick}"
+        raise BadFileError(path, f"no {missing} in the recording{at}", _EXPECTED)
     return {k: v for k, (_, v) in best.items()}
 
 
@@ -97,7 +109,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("out")
     p.add_argument("--tick", type=int, default=None, help="step-timeline tick (default: last)")
     args = p.parse_args(argv)
-    composite(args.rrd, args.tick).save(args.out)
+    try:
+        image = composite(args.rrd, args.tick)
+    except (OSError, ValueError) as err:  # BadFileError is a ValueError
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    image.save(args.out)
     print(f"wrote {args.out}")
     return 0
 

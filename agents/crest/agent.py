@@ -47,9 +47,15 @@ def load_agent(
         ValueError: the env lacks an observation the policy needs.
     """
     doc = ckpt.load(path)
-    detector = perception_of(doc)
+    try:
+        detector = perception_of(doc)
+    except (FileNotFoundError, ValueError) as err:
+        raise ckpt.CheckpointError(f"checkpoint {path} reads a learned detector: {err}") from err
     space = policy_space(doc, detector)
-    policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(len(Action)))
+    try:
+        policy = ckpt.build_from_checkpoint(doc, space, spaces.Discrete(len(Action)))
+    except ckpt.CheckpointError as err:
+        raise ckpt.CheckpointError(f"checkpoint {path}: {err}") from err
     if env is not None:
         have = set(env.observation_space.spaces)
         if detector is not None:  # the agent makes these from rgb itself

@@ -6,6 +6,7 @@ import hashlib
 import os
 import subprocess
 from pathlib import Path
+from typing import Any
 
 #: The repository root (``models/`` lives here in a source checkout).
 ROOT = Path(__file__).resolve().parents[2]
@@ -40,3 +41,36 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+def load_torch_file(path: str | os.PathLike[str], expected: str) -> Any:
+    """``torch.load(path, weights_only=True)`` on CPU, with a clear error for a bad file.
+
+    Args:
+        path: The file.
+        expected: What it should be, for the error (e.g. "a detector file").
+
+    Raises:
+        FileNotFoundError: no such file.
+        BadFileError: empty, truncated, not a torch file, or one that needs unpickling of
+            arbitrary objects (refused: ``weights_only``).
+    """
+    import torch
+
+    from mjnav.fileio import BadFileError
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no such file: {path} (expected {expected})")
+    if path.stat().st_size == 0:
+        raise BadFileError(path, "the file is empty", expected)
+    try:
+        return torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many kinds for a damaged or foreign file
+        first = str(err).splitlines()[0] if str(err) else ""
+        raise BadFileError(
+            path,
+            f"not a readable torch file: corrupt, truncated or foreign ({type(err).__name__}: "
+            f"{first[:200]})",
+            expected,
+        ) from err

@@ -21,6 +21,7 @@ import gymnasium as gym
 
 from mjnav import ENV_ID
 from mjnav.episodes import RandomAgent, ShortestPathAgent, load, run_episodes, spread
+from mjnav.fileio import read_json
 from mjnav.metrics import format_table, summarize_by_kind
 
 DEMO_SCENES = ("kitchen_02", "living_room_01", "bedroom_03", "bathroom_02")
@@ -144,7 +145,7 @@ def _shipped_agent(out: Path, has_viz: bool) -> list[str]:
     if SHIPPED_TEST.is_file():
         from mjnav.episodes.scoring import format_result
 
-        table = format_result(json.loads(SHIPPED_TEST.read_text()))
+        table = format_result(read_json(SHIPPED_TEST, "an eval result (mjnav eval --json)"))
         print(table)
         lines += ["", "```", table, "```"]
     if has_viz:

@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from mjnav.catalog import KINDS, SPLIT_RANGES, parse_name, scene_names
-from mjnav.fileio import atomic_write
+from mjnav.fileio import BadFileError, atomic_write, read_json
 
 #: Episodes per scene kind in the shipped val and test lists.
 EPISODES_PER_KIND = 250
@@ -109,19 +109,65 @@ def load(split: str) -> list[Episode]:
 
     Raises:
         ValueError: for a split without a shipped list (train episodes are sampled on the fly).
+        BadFileError: the shipped file was damaged or edited into something that is not a list
+            (``read``).
     """
     if split not in ("val", "test"):
         raise ValueError(
             f"no fixed episode list for split {split!r}: lists ship for 'val' and 'test'; "
             "train episodes are sampled by the env (env.reset(seed=...))"
         )
-    data = json.loads(path_for(split).read_text())
-    if data.get("format") != FORMAT:
-        raise ValueError(f"{path_for(split)} has format {data.get('format')!r}, expected {FORMAT}")
-    return [
-        Episode(**{**e, "start_pose": tuple(e["start_pose"])})  # JSON has lists
-        for e in data["episodes"]
-    ]
+    return read(path_for(split))
+
+
+_EXPECTED = f"an episode list of format {FORMAT} (python -m mjnav.episodes writes them)"
+
+
+def read(path: str | Path) -> list[Episode]:
+    """The episodes of a list file, each checked: its fields, their types, a catalogue scene and
+    a target category.
+
+    Raises:
+        FileNotFoundError: no such file.
+        BadFileError: not JSON, another format, or an episode that is not one (its index named).
+    """
+    from mjnav.catalog import CATEGORIES
+
+    data = read_json(path, _EXPECTED)
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        got = data.get("format") if isinstance(data, dict) else type(data).__name__
+        raise BadFileError(path, f"format {got!r}", _EXPECTED)
+    episodes = data.get("episodes")
+    if not isinstance(episodes, list) or not episodes:
+        raise BadFileError(path, "no 'episodes' list, or an empty one", _EXPECTED)
+    known = set(scene_names())
+    fields = {f.name for f in Episode.__dataclass_fields__.values()}
+    out = []
+    for i, e in enumerate(episodes):
+        where = f"episode {i}"
+        if not isinstance(e, dict) or set(e) != fields:
+            have = sorted(e) if isinstance(e, dict) else type(e).__name__
+            raise BadFileError(path, f"{where} has fields {have}", f"exactly {sorted(fields)}")
+        pose = e["start_pose"]
+        if not (
+            isinstance(pose, list)
+            and len(pose) == 4
+            and all(isinstance(v, int | float) and not isinstance(v, bool) for v in pose)
+        ):
+            raise BadFileError(path, f"{where} has start_pose {pose!r}", "4 numbers")
+        length = e["optimal_length"]
+        if isinstance(length, bool) or not isinstance(length, int) or length < 1:
+            raise BadFileError(path, f"{where} has optimal_length {length!r}", "a positive integer")
+        if e["scene"] not in known:
+            raise BadFileError(path, f"{where} names scene {e['scene']!r}", "a catalogue scene")
+        if e["target"] not in CATEGORIES or not isinstance(e["episode_id"], str):
+            raise BadFileError(
+                path,
+                f"{where} has target {e['target']!r}, id {e['episode_id']!r}",
+                "a target category and a string id",
+            )
+        out.append(Episode(**{**e, "start_pose": tuple(pose)}))  # JSON has lists
+    return out
 
 
 def save(

@@ -5,7 +5,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
-from agents.crest.repo import repo_path
+from agents.crest.repo import load_torch_file, repo_path
+from mjnav.fileio import BadFileError
 
 
 def make_norm(kind: str, channels: int) -> nn.Module:
@@ -215,18 +216,23 @@ def build_backbone(name: str, norm: str, weights: str | None = None) -> nn.Modul
             f"backbone must be one of ['resnet18', 'light', 'efficientnet_lite0'], got {name!r}"
         )
     if weights is not None:
-        state = torch.load(repo_path(weights), map_location="cpu", weights_only=True)
-        if isinstance(state, dict) and state.get("format") == "mjnav-detector":
+        expected = "a detector file or a backbone state dict"
+        state = load_torch_file(repo_path(weights), expected)
+        if not isinstance(state, dict):
+            raise BadFileError(weights, f"holds a {type(state).__name__}", expected)
+        if state.get("format") == "mjnav-detector" and isinstance(state.get("state_dict"), dict):
             state = {
                 k.removeprefix("backbone."): v
                 for k, v in state["state_dict"].items()
                 if k.startswith("backbone.")
             }
-        state = {k: v for k, v in state.items() if not k.startswith("fc.")}
         try:
+            state = {k: v for k, v in state.items() if not str(k).startswith("fc.")}
             net.load_state_dict(state, strict=True)
-        except RuntimeError as err:
+        except (RuntimeError, TypeError, AttributeError) as err:
+            first = str(err).splitlines()
             raise ValueError(
-                f"backbone_weights {weights!r} do not fit {name} ({norm}): {err}"
+                f"backbone_weights {weights!r} do not fit {name} ({norm}): "
+                + " ".join(line.strip() for line in first[:3])
             ) from err
     return net

@@ -25,11 +25,14 @@ import argparse
 import os
 import sys
 import time
+import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from mjnav.fileio import BadFileError
 
 #: Frames per scene of each split by default: 80 x 300 train, 20 x 100 val and test frames.
 DEFAULT_FRAMES: dict[str, int] = {"train": 300, "val": 100, "test": 100}
@@ -223,7 +226,8 @@ def load(path: str | os.PathLike[str]) -> dict[str, Any]:
 
     Raises:
         FileNotFoundError: no such file (with the command that makes it).
-        ValueError: the file lacks one of the arrays.
+        BadFileError: unreadable (empty, truncated, not an .npz, pickled objects), or it lacks
+            one of the arrays.
     """
     path = Path(path)
     if not path.is_file():
@@ -231,11 +235,18 @@ def load(path: str | os.PathLike[str]) -> dict[str, Any]:
             f"no dataset at {path}; make it with python -m agents.crest.perception.dataset "
             f"--out {path.parent}"
         )
-    with np.load(path, allow_pickle=False) as z:
-        missing = [k for k in (*ARRAYS, "scenes", "size") if k not in z.files]
-        if missing:
-            raise ValueError(f"{path} is not a perception dataset: it lacks {missing}")
-        return {k: z[k] for k in z.files}
+    expected = "a perception dataset .npz (python -m agents.crest.perception.dataset)"
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in (*ARRAYS, "scenes", "size") if k not in z.files]
+            if missing:
+                raise BadFileError(path, f"it lacks the arrays {missing}", expected)
+            return {k: z[k] for k in z.files}
+    except BadFileError:
+        raise
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        # Empty, truncated, not a zip, pickled objects (refused), or a damaged member.
+        raise BadFileError(path, f"unreadable ({type(err).__name__}: {err})", expected) from None
 
 
 def main(argv: Sequence[str] | None = None) -> int:

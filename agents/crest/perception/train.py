@@ -31,7 +31,8 @@ from agents.crest.model.global_feature import rgb_to_input
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import Detector
 from agents.crest.perception.model import DetectorConfig, DetectorNet
-from agents.crest.repo import source_commit
+from agents.crest.repo import load_torch_file, source_commit
+from mjnav.fileio import BadFileError
 
 
 def targets(segmentation: np.ndarray, num_categories: int) -> Tensor:
@@ -148,18 +149,27 @@ def _resume(last: Path, net: Any, opt: Any, sched: Any, run_args: dict[str, Any]
     """
     if not last.is_file():
         raise FileNotFoundError(f"--resume: no {last}")
-    st = torch.load(last, map_location="cpu", weights_only=True)
+    expected = "a detector training state (agents.crest.perception.train's last.pt)"
+    st = load_torch_file(last, expected)
+    keys = ("net", "opt", "sched", "epoch", "torch_rng")
+    missing = [k for k in keys if not isinstance(st, dict) or k not in st]
+    if missing:
+        raise BadFileError(last, f"it lacks {missing}", expected)
     if {k: st.get(k) for k in run_args} != run_args:
         raise ValueError(
             f"--resume continues the run in {last} "
             f"({', '.join(f'{k}={st.get(k)}' for k in run_args)}): give the same values, or "
             "start afresh in another --work"
         )
-    net.load_state_dict(st["net"])
-    opt.load_state_dict(st["opt"])
-    sched.load_state_dict(st["sched"])
-    torch.set_rng_state(st["torch_rng"])
-    return int(st["epoch"])
+    try:
+        net.load_state_dict(st["net"])
+        opt.load_state_dict(st["opt"])
+        sched.load_state_dict(st["sched"])
+        torch.set_rng_state(st["torch_rng"])
+        return int(st["epoch"])
+    except (RuntimeError, ValueError, KeyError, TypeError) as err:
+        first = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise BadFileError(last, f"its state does not fit this run ({first})", expected) from err
 
 
 def _epoch(

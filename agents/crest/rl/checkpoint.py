@@ -106,7 +106,34 @@ def load(path: str | os.PathLike[str], map_location: str | torch.device = "cpu")
     missing = [k for k in _REQUIRED if k not in doc]
     if missing:
         raise CheckpointError(f"checkpoint {path} lacks {missing}")
+    problem = _layout_problem(doc)
+    if problem:
+        raise CheckpointError(f"checkpoint {path} was damaged or hand-edited: {problem}")
     return doc
+
+
+def _layout_problem(doc: dict[str, Any]) -> str | None:
+    """What is wrong with a checkpoint's parts that every reader uses (None: nothing)."""
+    from agents.crest.model.factory import VARIANTS
+
+    if doc["variant"] not in VARIANTS:
+        return f"variant {doc['variant']!r} is none of {list(VARIANTS)}"
+    for part in ("model_config", "train_config", "env", "model"):
+        if not isinstance(doc[part], dict):
+            return f"its {part} is a {type(doc[part]).__name__}, not a dict"
+    env = doc["env"]
+    size = env.get("render_size")
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        return f"env render_size is {size!r}, not a positive int"
+    scenes = env.get("scenes")
+    if not isinstance(scenes, list | tuple) or not all(isinstance(n, str) for n in scenes):
+        return f"env scenes is {scenes!r}, not a list of scene names"
+    if not isinstance(env.get("perception", "gt"), str):
+        return f"env perception is {env['perception']!r}, not 'gt' or a detector path"
+    bad = [k for k, v in doc["model"].items() if not isinstance(v, torch.Tensor)][:3]
+    if bad:
+        return f"model entries {bad} are not tensors"
+    return None
 
 
 @dataclasses.dataclass
@@ -263,9 +290,10 @@ def build_from_checkpoint(
     try:
         policy.load_state_dict(doc["model"])
     except RuntimeError as err:
+        detail = " ".join(line.strip() for line in str(err).splitlines()[1:3])
         raise CheckpointError(
             f"checkpoint weights do not match the {doc['variant']!r} network built from its own "
-            f"config: {str(err).splitlines()[0]}"
+            f"config: {detail[:300] or str(err)}"
         ) from err
     return policy
 

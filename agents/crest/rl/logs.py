@@ -74,19 +74,19 @@ def _rows_up_to(path: Path, update: int, parse: Callable[[str], int | None]) -> 
 
     if not path.is_file():
         return 0
-    text = path.read_text()
-    lines = text.splitlines(keepends=True)
+    # Bytes, not text: a hand-edited or damaged line (not UTF-8) stays as it was.
+    lines = path.read_bytes().splitlines(keepends=True)
     keep, cut = [], 0
     for i, line in enumerate(lines):
-        torn = i == len(lines) - 1 and not line.endswith("\n")
-        u = None if torn else parse(line)
+        torn = i == len(lines) - 1 and not line.endswith(b"\n")
+        u = None if torn else parse(line.decode("utf-8", errors="replace"))
         if torn or (u is not None and u > update):
             cut += 1
         else:
             keep.append(line)
     if cut:
-        with atomic_write(path) as f:
-            f.write("".join(keep))
+        with atomic_write(path, "wb") as f:
+            f.write(b"".join(keep))
     return cut
 
 

@@ -12,14 +12,36 @@ from pathlib import Path
 
 
 def read_log(run: str | Path) -> list[dict[str, float]]:
-    """Rows of ``RUN/log.csv`` (or a CSV path) as floats; empty cells are NaN."""
+    """Rows of ``RUN/log.csv`` (or a CSV path) as floats; empty cells are NaN.
+
+    Raises:
+        FileNotFoundError: no such file.
+        BadFileError: not UTF-8, no ``step`` column, no rows, or a cell that is not a number
+            (its line named).
+    """
+    from mjnav.fileio import BadFileError
+
     path = Path(run)
     path = path / "log.csv" if path.is_dir() else path
-    with open(path) as f:
-        return [
-            {k: float(v) if v not in ("", None) else math.nan for k, v in row.items()}
-            for row in csv.DictReader(f)
-        ]
+    expected = "a training log.csv (agents.crest.train writes one per run)"
+    rows = []
+    try:
+        with open(path, encoding="utf-8", newline="") as f:
+            reader = csv.DictReader(f)
+            header = reader.fieldnames or []
+            for row in reader:
+                rows.append(
+                    {k: float(v) if v not in ("", None) else math.nan for k, v in row.items()}
+                )
+    except UnicodeDecodeError as err:
+        raise BadFileError(path, f"not UTF-8 text (byte {err.start})", expected) from None
+    except (ValueError, TypeError) as err:  # a cell that is not a number, or a ragged row
+        raise BadFileError(path, f"line {reader.line_num}: {err}", expected) from None
+    if "step" not in header:
+        raise BadFileError(path, f"no 'step' column (header {header})", expected)
+    if not rows:
+        raise BadFileError(path, "no rows after the header", expected)
+    return rows
 
 
 def at_steps(rows: list[dict[str, float]], every: int) -> list[tuple[int, dict[str, float]]]:
@@ -108,7 +130,11 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.max_step is not None and args.max_step < 1:
         p.error(f"--max-step must be a positive number of env steps, got {args.max_step}")
-    logs = {r: read_log(r) for r in args.runs}
+    try:
+        logs = {r: read_log(r) for r in args.runs}
+    except (OSError, ValueError) as err:  # BadFileError is a ValueError
+        print(f"error: {err}", file=sys.stderr)
+        return 2
     if args.max_step is not None:
         logs = {
             r: [row for row in rows if row["step"] <= args.max_step] for r, rows in logs.items()

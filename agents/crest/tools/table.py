@@ -15,12 +15,13 @@ split and step limit, so that the rows compare; the tool refuses a mix. Writing 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from collections.abc import Collection, Mapping, Sequence
 from pathlib import Path
 from typing import Any
+
+from mjnav.fileio import BadFileError, read_json
 
 KINDS = ("kitchen", "living_room", "bedroom", "bathroom")
 COLUMNS = (("success", "SR"), ("spl", "SPL"), ("success_l5", "L>=5 SR"), ("spl_l5", "L>=5 SPL"))
@@ -41,9 +42,11 @@ def load_row(arg: str) -> tuple[str, dict[str, Any]]:
             f"{path}: no such result file (give NAME=RESULT.json from mjnav eval --json)"
         )
     try:
-        result = json.loads(p.read_text())
-    except json.JSONDecodeError as err:
-        raise TableError(f"{path}: not JSON ({err})") from None
+        result = read_json(p, "an eval result (mjnav eval --json)")
+    except BadFileError as err:
+        raise TableError(str(err)) from None
+    if not isinstance(result, dict):
+        raise TableError(f"{path}: not an eval result (a JSON {type(result).__name__})")
     missing = [k for k, _ in COLUMNS if k not in result] + [
         k for k in ("dts", "episodes", "split") if k not in result
     ]
