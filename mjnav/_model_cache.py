@@ -21,6 +21,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mjnav.catalog import is_procedural
 from mjnav.fileio import atomic_write
 
 #: Version of the stored files' layout (2: the mjb bytes and their digest), in the fingerprint.
@@ -80,6 +81,8 @@ def _path(key: tuple) -> Path | None:
     if root is None:
         return None
     name, attempt = key
+    if is_procedural(name):  # an unbounded stream would fill the disk
+        return None
     return root / "models" / fingerprint() / f"{name}-{attempt}.mjb"
 
 

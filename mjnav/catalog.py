@@ -8,6 +8,7 @@ every prefab in ``models/xml/`` to the size written here.
 from __future__ import annotations
 
 import hashlib
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -52,6 +53,68 @@ SPLIT_RANGES: dict[str, range] = {
 }
 
 
+#: ``scenes=`` value of the stream of procedural rooms of every kind (``procedural:KIND`` for
+#: one kind): each reset draws a new room from its seed (docs/spec.md, "Procedural rooms").
+PROCEDURAL = "procedural"
+#: Seeds of procedural rooms: ``{kind}_p{seed}`` with 0 <= seed < 2**63.
+PROCEDURAL_SEEDS = 2**63
+_PROCEDURAL_NAME = re.compile(r"^(kitchen|living_room|bedroom|bathroom)_p(0|[1-9][0-9]{0,18})$")
+
+
+def procedural_name(kind: str, seed: int) -> str:
+    """The name of procedural room ``seed`` of ``kind`` (``kitchen_p42``): a room planned from
+    this name as a catalogue room is from its own, so never one of the 120.
+
+    Raises:
+        ValueError: unknown kind, or a seed outside [0, 2**63).
+    """
+    if kind not in KINDS:
+        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < PROCEDURAL_SEEDS:
+        raise ValueError(f"a procedural room's seed is an int in [0, 2**63), got {seed!r}")
+    return f"{kind}_p{seed}"
+
+
+def is_procedural(name: str) -> bool:
+    """Whether ``name`` names a procedural room (``kitchen_p42``)."""
+    return (
+        isinstance(name, str)
+        and _PROCEDURAL_NAME.match(name) is not None
+        and (int(name.rpartition("_p")[2]) < PROCEDURAL_SEEDS)
+    )
+
+
+def kind_of(name: str) -> str:
+    """The kind of a catalogue room (``kitchen_07``) or a procedural one (``kitchen_p42``).
+
+    Raises:
+        ValueError: for any other name, naming both forms.
+    """
+    if is_procedural(name):
+        return name.rpartition("_p")[0]
+    return parse_name(name)[0]
+
+
+def stream_kinds(scenes: object) -> tuple[str, ...] | None:
+    """The kinds of a procedural stream (``"procedural"``: all four, ``"procedural:bedroom"``:
+    one), or None when ``scenes`` names no stream.
+
+    Raises:
+        ValueError: ``procedural:`` with an unknown kind.
+    """
+    if not isinstance(scenes, str) or not scenes.startswith(PROCEDURAL):
+        return None
+    if scenes == PROCEDURAL:
+        return KINDS
+    head, sep, kind = scenes.partition(":")
+    if head != PROCEDURAL or not sep or kind not in KINDS:
+        raise ValueError(
+            f"unknown scenes {scenes!r}: a procedural stream is 'procedural' (every kind) or "
+            f"'procedural:KIND' with KIND in {list(KINDS)}"
+        )
+    return (kind,)
+
+
 def parse_name(name: str) -> tuple[str, int]:
     """Split ``kitchen_07`` into ("kitchen", 7), raising ValueError for anything else."""
     kind, _, idx = name.rpartition("_") if isinstance(name, str) else ("", "", "")
@@ -63,7 +126,8 @@ def parse_name(name: str) -> tuple[str, int]:
     ):
         raise ValueError(
             f"unknown scene {name!r}: valid scene names are '{{kind}}_{{NN}}' with kind in "
-            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07')"
+            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07'), or "
+            "'{kind}_p{seed}' for a procedural room (e.g. 'kitchen_p42')"
         )
     return kind, int(idx)
 
@@ -100,19 +164,27 @@ def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
             return tuple(scene_names(scenes))
         if scenes == "all":
             return tuple(scene_names())
+        if stream_kinds(scenes) is not None:
+            raise ValueError(
+                f"scenes {scenes!r} is a stream of procedural rooms, not a list of names: "
+                "ObjectNavConfig draws its rooms at reset"
+            )
+        if is_procedural(scenes):
+            return (scenes,)
         try:
             parse_name(scenes)
         except ValueError as err:
             raise ValueError(
                 f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
-                "a scene name such as 'kitchen_01', or a list of scene names"
+                "a scene name such as 'kitchen_01' or 'kitchen_p42' (procedural), a list of "
+                "scene names, or 'procedural' / 'procedural:KIND' for a stream of new rooms"
             ) from err
         return (scenes,)
     out = tuple(scenes)
     if not out:
         raise ValueError("scenes must not be empty")
     for name in out:
-        parse_name(name)
+        kind_of(name)
     return out
 
 

@@ -45,6 +45,10 @@ def _scenes(args: argparse.Namespace) -> int:
         return 0
     if args.action == "check":
         return _check(scene_names(args.split, args.kind), args.size)
+    if args.action == "procedural":
+        from mjnav.commands.procedural import main as procedural
+
+        return procedural(args.seeds, args.worlds, args.kind, args.json)
     if args.action == "export":
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
@@ -126,7 +130,9 @@ def _handoff(command: str, argv: list[str]) -> int:
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="mjnav", description="ObjectNav on MuJoCo.")
     sub = ap.add_subparsers(dest="command", required=True)
-    sc = sub.add_parser("scenes", help="list, show or export the 120 scenes")
+    sc = sub.add_parser(
+        "scenes", help="list, show or export the 120 scenes (and procedural rooms: kitchen_p42)"
+    )
     scs = sc.add_subparsers(dest="action", required=True)
     ls = scs.add_parser("list", help="list scene names")
     ls.add_argument("--split", choices=["train", "val", "test"])
@@ -141,6 +147,16 @@ def build_parser() -> argparse.ArgumentParser:
     ck.add_argument("--split", choices=["train", "val", "test"])
     ck.add_argument("--kind", choices=["kitchen", "living_room", "bedroom", "bathroom"])
     ck.add_argument("--size", type=int, default=224)
+    pr = scs.add_parser(
+        "procedural",
+        help="plan procedural rooms (kitchen_p0, living_room_p1, ...): validity and time per room",
+    )
+    pr.add_argument("--seeds", type=int, default=10000, help="rooms to plan (default 10000)")
+    pr.add_argument(
+        "--worlds", type=int, default=200, help="of them, rooms to compile and check in full"
+    )
+    pr.add_argument("--kind", choices=["kitchen", "living_room", "bedroom", "bathroom"])
+    pr.add_argument("--json", default=None, help="also write the figures here")
     ex = scs.add_parser("export", help="write the scene's MJCF (opens in MuJoCo's viewer)")
     ex.add_argument("name")
     ex.add_argument("--out", required=True, help="folder to write NAME.xml into")

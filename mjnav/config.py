@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from mjnav.catalog import resolve_scenes
+from mjnav.catalog import resolve_scenes, stream_kinds
 from mjnav.observations import OBSERVATION_KEYS
 
 #: The Gymnasium id of the env (registered by ``import mjnav``).
@@ -26,7 +26,13 @@ class ObjectNavConfig:
     """Settings of an ``ENV_ID`` env; every field is a keyword of ``gymnasium.make``."""
 
     scenes: tuple[str, ...] | str = "train"
-    """A split ("train", "val", "test", "all"), one scene name, or a list of scene names."""
+    """A split ("train", "val", "test", "all"), one scene name, a list of scene names (catalogue
+    rooms ``kitchen_07`` or procedural ones ``kitchen_p42``), or a stream of procedural rooms:
+    ``"procedural"`` (every kind) or ``"procedural:KIND"``, where resets draw new rooms."""
+    procedural_episodes: int = 1
+    """With a procedural stream: episodes in each room before a reset draws the next room (a
+    reset with a ``seed`` always draws one). 1 gives a new room every episode; more reuse the
+    compiled room, which a new one costs (docs/performance.md, "Procedural rooms")."""
     observations: tuple[str, ...] = ("rgb", "target")
     """Which observation keys to provide, from ``OBSERVATION_KEYS``."""
     render_size: int = 224
@@ -60,6 +66,7 @@ class ObjectNavConfig:
     off. Observations are a pure function of scene and pose, so outputs are identical with and
     without it; each entry costs about 3*H*W bytes per RGB image (150 kB at 224 px)."""
     _names: tuple[str, ...] = field(default=(), repr=False, compare=False)
+    _stream: tuple[str, ...] | None = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         obs = tuple(self.observations)
@@ -87,9 +94,14 @@ class ObjectNavConfig:
             raise ValueError(f"scene_cache_mb must be a positive number of MB, got {mb!r}")
         if not isinstance(self.obs_cache_size, int) or self.obs_cache_size < 0:
             raise ValueError(f"obs_cache_size must be an int >= 0, got {self.obs_cache_size!r}")
+        n = self.procedural_episodes
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"procedural_episodes must be a positive int, got {n!r}")
         scenes = self.scenes if isinstance(self.scenes, str) else tuple(self.scenes)
         object.__setattr__(self, "scenes", scenes)
-        object.__setattr__(self, "_names", resolve_scenes(scenes))
+        kinds = stream_kinds(scenes)
+        object.__setattr__(self, "_stream", kinds)
+        object.__setattr__(self, "_names", () if kinds else resolve_scenes(scenes))
 
     @property
     def scenes_kept(self) -> int:
@@ -100,5 +112,10 @@ class ObjectNavConfig:
 
     @property
     def scene_names(self) -> tuple[str, ...]:
-        """The scenes this env samples from, resolved to names."""
+        """The scenes this env samples from, resolved to names (empty for a procedural stream)."""
         return self._names
+
+    @property
+    def stream_kinds(self) -> tuple[str, ...] | None:
+        """The kinds a procedural stream draws rooms of (None: the env samples ``scene_names``)."""
+        return self._stream

@@ -10,7 +10,14 @@ import numpy as np
 from gymnasium import spaces
 
 from mjnav._cache import LRU
-from mjnav.catalog import CATEGORIES, CATEGORY_INDEX, parse_name
+from mjnav.catalog import (
+    CATEGORIES,
+    CATEGORY_INDEX,
+    PROCEDURAL_SEEDS,
+    is_procedural,
+    kind_of,
+    procedural_name,
+)
 from mjnav.config import ObjectNavConfig
 from mjnav.navigation import NavMesh
 from mjnav.observations import Sensors, observation_space
@@ -31,8 +38,33 @@ class World:
         self.nav = NavMesh(self.sim)
         self.sensors = Sensors(self.sim)
 
+    def problems(self) -> list[str]:
+        """What keeps this room out of the catalogue's standard (empty: nothing): fewer than 20
+        reachable lattice points, or a target instance visible (by the 1.5 m rule) from no
+        reachable pose. Every catalogue room passes (``tests/mjnav/test_scenes.py``); the env
+        checks each procedural room with it once, when it builds the room."""
+        out = []
+        reach = self.nav.reachable_points()
+        if len(reach) < MIN_REACHABLE:
+            out.append(f"{len(reach)} reachable lattice points, fewer than {MIN_REACHABLE}")
+        for inst, name in enumerate(self.sim.instance_names):
+            if self.nav.view_spot(inst) is None:
+                out.append(f"{name} is visible from no reachable pose")
+        return out
+
     def close(self) -> None:
         self.sim.close()
+
+
+#: Reachable lattice points a room needs at least (the catalogue's check).
+MIN_REACHABLE = 20
+#: Rooms a procedural stream draws at most for one reset before it gives up (each failure is a
+#: room the checks refused; docs/performance.md gives the measured rate).
+MAX_ROOM_DRAWS = 100
+
+
+class InvalidRoomError(ValueError):
+    """A procedural room that fails the catalogue's checks (``World.problems``)."""
 
 
 class ObjectNavEnv(gym.Env):
@@ -95,6 +127,9 @@ class ObjectNavEnv(gym.Env):
         self.action_space = spaces.Discrete(len(Action))
         self._new_caches()
         self._world: World | None = None
+        #: A procedural stream's current room and the episodes it has left (``_draw_room``).
+        self._room: str | None = None
+        self._room_left = 0
         self._lp: LatticePose | None = None
         self._target = 0
         self._steps = 0
@@ -111,7 +146,43 @@ class ObjectNavEnv(gym.Env):
         self._obs_cache: LRU[tuple, dict[str, np.ndarray]] = LRU(max(1, self.config.obs_cache_size))
 
     def _get_world(self, name: str) -> World:
-        return self._worlds.get_or_make(name, lambda: World(name, self.config.render_size))
+        return self._worlds.get_or_make(name, lambda: self._make_world(name))
+
+    def _make_world(self, name: str) -> World:
+        world = World(name, self.config.render_size)
+        if is_procedural(name):
+            problems = world.problems()
+            if problems:
+                world.close()
+                raise InvalidRoomError(
+                    f"procedural room {name} fails the catalogue's checks: "
+                    + "; ".join(problems[:3])
+                    + "; give another seed"
+                )
+        return world
+
+    def _draw_room(self, rng: np.random.Generator, seeded: bool) -> World:
+        """The world of this reset in a procedural stream: the current room while it has
+        episodes left (``procedural_episodes``) and the reset gave no seed, else a new room of
+        a kind drawn from the stream, its seed drawn from ``rng``; a room the checks refuse is
+        replaced by the next draw."""
+        kinds = self.config.stream_kinds
+        assert kinds is not None
+        if not seeded and self._room_left > 0 and self._room is not None:
+            self._room_left -= 1
+            return self._get_world(self._room)
+        for _ in range(MAX_ROOM_DRAWS):
+            kind = kinds[int(rng.integers(len(kinds)))]
+            name = procedural_name(kind, int(rng.integers(PROCEDURAL_SEEDS)))
+            try:
+                world = self._get_world(name)
+            except InvalidRoomError:
+                continue
+            self._room, self._room_left = name, self.config.procedural_episodes - 1
+            return world
+        raise RuntimeError(  # pragma: no cover - measured rate makes this ~impossible
+            f"{MAX_ROOM_DRAWS} procedural rooms in a row failed the catalogue's checks"
+        )
 
     # ------------------------------------------------------------------------- gymnasium API
 
@@ -126,11 +197,16 @@ class ObjectNavEnv(gym.Env):
         rng = self.np_random
         names = self.config.scene_names
         scene = options.get("scene")
-        if scene is None:
-            scene = names[int(rng.integers(len(names)))]
+        if scene is None and self.config.stream_kinds is not None:
+            world = self._draw_room(rng, seeded=seed is not None)
+            scene = world.scene.name
         else:
-            parse_name(scene)  # raises ValueError naming the valid form
-        self._world = world = self._get_world(scene)
+            if scene is None:
+                scene = names[int(rng.integers(len(names)))]
+            else:
+                kind_of(scene)  # raises ValueError naming the valid forms
+            world = self._get_world(scene)
+        self._world = world
         present = world.scene.targets
         target = options.get("target")
         if target is None:

@@ -17,6 +17,7 @@ import numpy as np
 from mjnav import rules
 from mjnav._cache import LRU
 from mjnav._dm import mjcf
+from mjnav.catalog import is_procedural
 from mjnav.geometry import wall_boxes
 from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
 from mjnav.rules import AGENT_RADIUS, EYE_HEIGHT
@@ -321,7 +322,10 @@ def build(name: str, *, attempt: int | None = None) -> Scene:
     ``Scene`` object in a process: treat it as read-only.
 
     Raises:
-        ValueError: if the name is not one of ``mjnav.catalog.scene_names()``.
+        ValueError: if the name is neither one of ``mjnav.catalog.scene_names()`` nor a
+            procedural room's (``kitchen_p42``).
     """
     key = (name, attempt)
+    if is_procedural(name):  # a stream's rooms are met once: keeping 512 of them would cost GBs
+        return build_from_layout(plan(name, attempt), key=key)
     return _SCENES.get_or_make(key, lambda: build_from_layout(plan(name, attempt), key=key))

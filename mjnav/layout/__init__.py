@@ -12,7 +12,7 @@ each scene kind, and ``plan``), ``findability`` (the planner's visibility check)
 from __future__ import annotations
 
 from mjnav.layout.findability import unfindable
-from mjnav.layout.rooms import plan
+from mjnav.layout.rooms import plan, problems
 from mjnav.layout.types import (
     ROOM_SIZES,
     WALL_HEIGHT,
@@ -33,6 +33,7 @@ __all__ = [
     "Rect",
     "Style",
     "plan",
+    "problems",
     "targets_present",
     "unfindable",
 ]

@@ -6,10 +6,10 @@ import math
 
 import numpy as np
 
-from mjnav.catalog import MIN_TARGETS, PREFABS, TARGETS_BY_KIND, parse_name, scene_seed
+from mjnav.catalog import MIN_TARGETS, PREFABS, TARGETS_BY_KIND, kind_of, scene_seed
 from mjnav.layout.findability import unfindable
 from mjnav.layout.planner import Planner
-from mjnav.layout.types import Layout, Placement, grow, rot
+from mjnav.layout.types import Layout, Placement, grow, rot, targets_present
 
 
 def _optional(rng: np.random.Generator, kind: str) -> set[str]:
@@ -293,7 +293,7 @@ _KIND_PLANS = {
 
 
 def _plan_once(name: str, attempt: int) -> Layout:
-    kind, _ = parse_name(name)
+    kind = kind_of(name)
     rng = np.random.default_rng(scene_seed(name, attempt))
     pl = Planner(name, kind, rng)
     want = _optional(rng, kind)
@@ -301,17 +301,28 @@ def _plan_once(name: str, attempt: int) -> Layout:
     return pl.build()
 
 
+def problems(layout: Layout) -> list[str]:
+    """Why a candidate layout is no room (empty: it is one): a target instance the planning
+    check deems unfindable (``unfindable``), or fewer target categories than its kind needs
+    (``MIN_TARGETS``: 5, 3 in bathrooms)."""
+    out = [f"{name} unfindable" for name in unfindable(layout)]
+    present = targets_present(layout)
+    if len(present) < MIN_TARGETS[layout.kind]:
+        out.append(f"{len(present)} target categories, fewer than {MIN_TARGETS[layout.kind]}")
+    return out
+
+
 def plan(name: str, attempt: int | None = None) -> Layout:
     """Plan the layout of scene `name`.
 
-    With ``attempt=None`` (the scene's layout) the first candidate layout that passes
-    ``findable`` is taken, so the choice depends only on the name; an explicit `attempt` returns
-    that candidate unchecked.
+    With ``attempt=None`` (the scene's layout) the first candidate layout that passes the
+    catalogue's checks (``problems``) is taken, so the choice depends only on the name; an
+    explicit `attempt` returns that candidate unchecked.
     """
     if attempt is not None:
         return _plan_once(name, attempt)
     for k in range(50):
         layout = _plan_once(name, k)
-        if not unfindable(layout):
+        if not problems(layout):
             return layout
     raise RuntimeError(f"no layout of {name} passed the findability check")  # pragma: no cover
