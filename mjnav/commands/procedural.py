@@ -4,8 +4,9 @@ For seeds 0..N-1 (the kinds in turn) it plans each room as the env does (``plan`
 layouts until one passes the catalogue's layout checks) and counts the candidates it refused;
 for the first M of them it also composes the MJCF, compiles it, builds the navmesh and runs the
 world checks (``World.problems``: 20 reachable points, every target instance visible from one),
-which is everything a reset into a new room pays for. Times are per room, median and 95th
-percentile; docs/performance.md ("Procedural rooms") has the figures of this machine.
+which is everything a reset into a new room pays for (the first frame's render aside). Times
+are per room, median and 95th percentile; docs/performance.md ("Procedural rooms") has the
+figures of this machine.
 """
 
 from __future__ import annotations
@@ -53,22 +54,19 @@ def survey(seeds: int, worlds: int, kinds: tuple[str, ...] = KINDS, size: int = 
             raise RuntimeError(f"{name}: 50 candidate layouts refused")  # pragma: no cover
         plan_s.append(time.perf_counter() - t0)
         attempts[k + 1] += 1
-    compose_s: list[float] = []
-    world_s: list[float] = []
+    build_s: list[float] = []
+    check_s: list[float] = []
     invalid: list[dict[str, Any]] = []
     for seed in range(worlds):
         name = procedural_name(kinds[seed % len(kinds)], seed)
         t0 = time.perf_counter()
-        from mjnav.scenes import build
-
-        build(name).to_xml()  # plan + compose (the env's World composes once more: not timed)
+        world = World(name, size)  # plan, compose, compile, GL upload, navmesh
         t1 = time.perf_counter()
-        world = World(name, size)
         found = world.problems()
         t2 = time.perf_counter()
         world.close()
-        compose_s.append(t1 - t0)
-        world_s.append(t2 - t1)
+        build_s.append(t1 - t0)
+        check_s.append(t2 - t1)
         if found:
             invalid.append({"room": name, "problems": found})
     return {
@@ -81,9 +79,9 @@ def survey(seeds: int, worlds: int, kinds: tuple[str, ...] = KINDS, size: int = 
         "plan_total_s": float(sum(plan_s)),
         "worlds": worlds,
         "render_size": size,
-        "plan_and_compose": _stats(compose_s) if worlds else None,
-        "compile_navmesh_and_checks": _stats(world_s) if worlds else None,
-        "new_room": _stats([a + b for a, b in zip(compose_s, world_s, strict=True)])
+        "build": _stats(build_s) if worlds else None,
+        "checks": _stats(check_s) if worlds else None,
+        "new_room": _stats([a + b for a, b in zip(build_s, check_s, strict=True)])
         if worlds
         else None,
         "invalid_worlds": invalid,
@@ -107,7 +105,9 @@ def main(seeds: int, worlds: int, kind: str | None, json_out: str | None) -> int
         new = doc["new_room"]
         print(
             f"{worlds} of them built in full at {doc['render_size']} px (plan, compose, compile, "
-            f"navmesh, checks): median {new['median_ms']:.0f} ms, p95 {new['p95_ms']:.0f} ms; "
+            f"GL upload, navmesh: median {doc['build']['median_ms']:.0f} ms; checks: median "
+            f"{doc['checks']['median_ms']:.0f} ms); a new room in all: median "
+            f"{new['median_ms']:.0f} ms, p95 {new['p95_ms']:.0f} ms; "
             f"{len(doc['invalid_worlds'])} refused by the world checks"
             + "".join(f"\n  {w['room']}: {'; '.join(w['problems'])}" for w in doc["invalid_worlds"])
         )

@@ -82,3 +82,39 @@ def test_result_files_of_the_docs_tables_name_the_shipped_weights():
     stored = json.loads(AGENT.with_name("crest_test.json").read_text())
     assert shipped[0]["success"] == stored["success"]
     assert shipped[0]["records"] == stored["records"]
+
+
+RGB_AGENT_NAME = "models/checkpoints/crest_rgb.pt"
+RGB_AGENT = ROOT / RGB_AGENT_NAME
+
+
+def test_shipped_pixel_agent_sees_only_rgb_and_target_and_beats_random_3x_on_val(monkeypatch):
+    """``crest_rgb.pt`` (issue 28): its detector is the shipped file, bound by its hash; scored
+    on an env whose only observations are rgb and target (any request for more fails here), it
+    beats 3x random on 40 val episodes; its stored test row is this file's."""
+    from mjnav.observations import Sensors
+
+    assert RGB_AGENT.stat().st_size <= 25 * 2**20
+    doc = ckpt.load(RGB_AGENT)
+    assert "optimizer" not in doc and doc["meta"]["commit"]
+    detector = ROOT / doc["env"]["perception"]
+    assert detector.parent == DETECTOR.parent
+    assert doc["env"]["perception_sha256"] == file_sha256(detector)
+    real = Sensors.observe
+    asked: set[str] = set()
+
+    def observe(self, pose, keys, target):
+        asked.update(keys)
+        return real(self, pose, keys, target)
+
+    monkeypatch.setattr(Sensors, "observe", observe)
+    torch.set_num_threads(1)
+    result = evaluate("checkpoint", split="val", checkpoint=str(RGB_AGENT), episodes=40)
+    assert asked == {"rgb", "target"} and result["observations"] == ["rgb", "target"]
+    assert result["episodes"] == 40
+    assert result["success"] >= 3 * RANDOM_VAL_SR, result["success"]
+    test = json.loads((ROOT / "docs" / "results" / "test_crest_rgb.json").read_text())
+    assert test["split"] == "test" and test["episodes"] == 1000
+    assert test["checkpoint"] == RGB_AGENT_NAME
+    assert test["checkpoint_sha256"] == file_sha256(RGB_AGENT), "its test row is another file's"
+    assert test["observations"] == ["rgb", "target"]
