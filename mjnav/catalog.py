@@ -92,7 +92,14 @@ def kind_of(name: str) -> str:
     """
     if is_procedural(name):
         return name.rpartition("_p")[0]
-    return parse_name(name)[0]
+    try:
+        return parse_name(name)[0]
+    except ValueError:
+        raise ValueError(
+            f"unknown scene {name!r}: valid scene names are '{{kind}}_{{NN}}' with kind in "
+            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07'), or "
+            "'{kind}_p{seed}' for a procedural room, 0 <= seed < 2**63 (e.g. 'kitchen_p42')"
+        ) from None
 
 
 def stream_kinds(scenes: object) -> tuple[str, ...] | None:
@@ -126,8 +133,7 @@ def parse_name(name: str) -> tuple[str, int]:
     ):
         raise ValueError(
             f"unknown scene {name!r}: valid scene names are '{{kind}}_{{NN}}' with kind in "
-            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07'), or "
-            "'{kind}_p{seed}' for a procedural room (e.g. 'kitchen_p42')"
+            f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07')"
         )
     return kind, int(idx)
 

@@ -149,7 +149,12 @@ class ObjectNavEnv(gym.Env):
         return self._worlds.get_or_make(name, lambda: self._make_world(name))
 
     def _make_world(self, name: str) -> World:
-        world = World(name, self.config.render_size)
+        try:
+            world = World(name, self.config.render_size)
+        except RuntimeError as err:  # no candidate layout of a procedural name passed
+            if not is_procedural(name):
+                raise
+            raise InvalidRoomError(f"procedural room {name}: {err}; give another seed") from err
         if is_procedural(name):
             problems = world.problems()
             if problems:
@@ -195,6 +200,8 @@ class ObjectNavEnv(gym.Env):
                 f"unknown reset options {sorted(unknown)}; valid: ['scene', 'start_pose', 'target']"
             )
         rng = self.np_random
+        if seed is not None:  # a seeded reset starts the stream afresh, whatever came before
+            self._room, self._room_left = None, 0
         names = self.config.scene_names
         scene = options.get("scene")
         if scene is None and self.config.stream_kinds is not None:

@@ -12,7 +12,7 @@ import math
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
-from mjnav.catalog import parse_name
+from mjnav.catalog import kind_of
 
 #: Episodes whose optimal length is at least this form the "L>=5" subset (paper Sec. 4.2).
 LONG_EPISODE = 5
@@ -73,7 +73,7 @@ def summarize_by_kind(episodes: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     out: dict[str, Any] = summarize(episodes)
     groups: dict[str, list[Mapping[str, Any]]] = {}
     for e in episodes:
-        groups.setdefault(parse_name(e["scene"])[0], []).append(e)
+        groups.setdefault(kind_of(e["scene"]), []).append(e)
     out["per_kind"] = {k: summarize(v) for k, v in groups.items()}
     return out
 

@@ -326,6 +326,8 @@ def build(name: str, *, attempt: int | None = None) -> Scene:
             procedural room's (``kitchen_p42``).
     """
     key = (name, attempt)
-    if is_procedural(name):  # a stream's rooms are met once: keeping 512 of them would cost GBs
-        return build_from_layout(plan(name, attempt), key=key)
+    if is_procedural(name):
+        # A stream's rooms are met once: no process cache keeps them (scenes here, compiled
+        # models, navmesh grids, the disk: all keyed by ``Scene.key``), or they would pile up.
+        return build_from_layout(plan(name, attempt), key=None)
     return _SCENES.get_or_make(key, lambda: build_from_layout(plan(name, attempt), key=key))

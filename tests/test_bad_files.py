@@ -60,12 +60,16 @@ def _read_backbone(path: Path) -> None:
     build_backbone("light", "group", str(path))
 
 
-def _good_dataset() -> bytes:
+def _dataset_arrays() -> dict[str, np.ndarray]:
     from agents.crest.perception import dataset
 
     arrays = {k: np.zeros((2, 4, 4), np.uint8) for k in dataset.ARRAYS}
+    return {**arrays, "scenes": np.array(["bathroom_07"]), "size": np.array(4)}
+
+
+def _good_dataset() -> bytes:
     buf = io.BytesIO()
-    np.savez_compressed(buf, **arrays, scenes=np.array(["bathroom_07"]), size=np.array(4))
+    np.savez_compressed(buf, **_dataset_arrays())
     return buf.getvalue()
 
 
@@ -248,7 +252,8 @@ READERS: tuple[Reader, ...] = (
         {
             "an array missing": lambda: _npz(rgb=np.zeros(2)),
             "pickled objects": lambda: _npz(
-                **{"rgb": np.array([{"a": 1}], dtype=object)}, allow_pickle=True
+                **{**_dataset_arrays(), "rgb": np.array([{"a": 1}], dtype=object)},
+                allow_pickle=True,
             ),
         },
     ),
@@ -307,6 +312,39 @@ READERS: tuple[Reader, ...] = (
 )
 
 
+#: What the error of each hand edit says (beyond naming the file): the check that caught it.
+SAYS: dict[tuple[str, str], str] = {
+    ("episode list", "format 9"): "format 9",
+    ("episode list", "no episodes"): "no 'episodes' list",
+    ("episode list", "a field renamed"): "episode 3 has fields",
+    ("episode list", "a pose of 3 numbers"): "episode 5 has start_pose",
+    ("episode list", "an unknown scene"): "names scene 'kitchen_99'",
+    ("episode list", "a length of zero"): "optimal_length 0",
+    ("episode list", "a list, not a document"): "format 'list'",
+    ("CResT checkpoint", "version 99"): "version 99",
+    ("CResT checkpoint", "another variant"): "variant 'nope'",
+    ("CResT checkpoint", "no render size"): "render_size is None",
+    ("CResT checkpoint", "a weight gone"): "Missing key(s)",
+    ("CResT checkpoint", "a model setting of the wrong type"): "d_model must be a positive int",
+    ("CResT checkpoint", "a detector that is not there"): "no such detector file",
+    ("CResT checkpoint", "a list"): "not an mjnav CResT checkpoint",
+    ("detector", "no format marker"): "is not a detector file",
+    ("detector", "weights of another config"): "do not fit its config",
+    ("backbone weights", "a list"): "holds a list",
+    ("backbone weights", "weights of another network"): "do not fit light",
+    ("perception dataset", "an array missing"): "lacks the arrays",
+    ("perception dataset", "pickled objects"): "unreadable",
+    ("detector training state", "no epoch"): "lacks ['epoch'",
+    ("detector training state", "a net of another shape"): "does not fit this run",
+    ("training log", "a cell that is not a number"): "line 3",
+    ("training log", "no step column"): "no 'step' column",
+    ("training log", "a header only"): "no rows",
+    ("eval result", "no success rate"): "missing success",
+    ("eval result", "a list"): "a JSON list",
+    ("recording", "the first bytes only"): "",
+}
+
+
 def _npz(allow_pickle: bool = False, **arrays) -> bytes:
     buf = io.BytesIO()
     np.savez(buf, allow_pickle=allow_pickle, **arrays)
@@ -345,6 +383,12 @@ def test_a_bad_file_gets_an_error_that_names_it_and_says_what_is_wrong(case, tmp
     message = str(err.value)
     assert str(path) in message, f"the error does not name the file: {message}"
     assert len(message) > len(str(path)) + 10, f"the error says nothing more: {message}"
+    if edit:
+        assert SAYS[reader.name, edit] in message, message
+
+
+def test_every_hand_edit_says_what_its_error_says():
+    assert set(SAYS) == {(r.name, e) for r in READERS for e in r.edits}
 
 
 def _write(path: Path, data: bytes) -> Path:

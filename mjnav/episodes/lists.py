@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from mjnav.catalog import KINDS, SPLIT_RANGES, parse_name, scene_names
+from mjnav.catalog import KINDS, SPLIT_RANGES, kind_of, scene_names
 from mjnav.fileio import BadFileError, atomic_write, read_json
 
 #: Episodes per scene kind in the shipped val and test lists.
@@ -77,7 +77,7 @@ def generate(
     env = ObjectNavEnv(scenes=pool, observations=("target",), scene_cache_size=1)
     try:
         for kind in KINDS:
-            kind_scenes = [s for s in pool if parse_name(s)[0] == kind]
+            kind_scenes = [s for s in pool if kind_of(s) == kind]
             for k, scene in enumerate(kind_scenes):
                 # Spread per_kind over the kind's scenes; earlier scenes take the remainder.
                 count = per_kind // len(kind_scenes) + (1 if k < per_kind % len(kind_scenes) else 0)
@@ -158,9 +158,13 @@ def read(path: str | Path) -> list[Episode]:
         length = e["optimal_length"]
         if isinstance(length, bool) or not isinstance(length, int) or length < 1:
             raise BadFileError(path, f"{where} has optimal_length {length!r}", "a positive integer")
-        if e["scene"] not in known:
+        if not isinstance(e["scene"], str) or e["scene"] not in known:
             raise BadFileError(path, f"{where} names scene {e['scene']!r}", "a catalogue scene")
-        if e["target"] not in CATEGORIES or not isinstance(e["episode_id"], str):
+        if (
+            not isinstance(e["target"], str)
+            or e["target"] not in CATEGORIES
+            or not isinstance(e["episode_id"], str)
+        ):
             raise BadFileError(
                 path,
                 f"{where} has target {e['target']!r}, id {e['episode_id']!r}",

@@ -7,7 +7,7 @@ from typing import Any, Protocol, TypedDict
 
 import gymnasium as gym
 
-from mjnav.catalog import parse_name
+from mjnav.catalog import kind_of
 
 
 class Agent(Protocol):
@@ -123,7 +123,7 @@ def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:
         return list(episodes)
     groups: dict[str, list[Any]] = {}
     for e in episodes:
-        groups.setdefault(parse_name(e.scene)[0], []).append(e)
+        groups.setdefault(kind_of(e.scene), []).append(e)
     out: list[Any] = []
     i = 0
     while len(out) < n:

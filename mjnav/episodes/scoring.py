@@ -23,7 +23,7 @@ from typing import Any
 
 import gymnasium as gym
 
-from mjnav.catalog import parse_name, resolve_scenes
+from mjnav.catalog import kind_of, resolve_scenes
 from mjnav.episodes.lists import generate, load
 from mjnav.episodes.runner import run_episodes, spread
 from mjnav.fileio import atomic_write
@@ -50,7 +50,7 @@ def episode_list(
         names = resolve_scenes(
             list(train_scenes) if not isinstance(train_scenes, str) else train_scenes
         )
-        kinds = {parse_name(s)[0] for s in names}
+        kinds = {kind_of(s) for s in names}
         per_kind = 250 if n is None else max(1, math.ceil(n / len(kinds)))
         sample = generate(
             "train", per_kind=min(per_kind, 250), seed=TRAIN_SAMPLE_SEED, scenes=names

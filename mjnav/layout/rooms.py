@@ -325,4 +325,4 @@ def plan(name: str, attempt: int | None = None) -> Layout:
         layout = _plan_once(name, k)
         if not problems(layout):
             return layout
-    raise RuntimeError(f"no layout of {name} passed the findability check")  # pragma: no cover
+    raise RuntimeError(f"no candidate layout of {name} passed the planning checks")

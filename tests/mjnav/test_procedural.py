@@ -162,3 +162,47 @@ def test_the_cli_exports_shows_and_surveys_procedural_rooms(tmp_path, capsys):
 
     doc = json.loads(out.read_text())
     assert doc["seeds"] == 8 and doc["invalid_worlds"] == [] and doc["new_room"]["median_ms"] > 0
+
+
+def test_a_seeded_reset_restarts_the_stream_whatever_came_before():
+    def after(history) -> str:
+        env = gym.make(
+            mjnav.ENV_ID, scenes="procedural:bathroom", render_size=32, procedural_episodes=3
+        )
+        try:
+            for seed in history:
+                env.reset(seed=seed)
+            env.reset(seed=7, options={"scene": "kitchen_p5"})
+            return env.reset()[1]["scene"]
+        finally:
+            env.close()
+
+    assert after([]) == after([1]) == after([1, None])
+
+
+def test_a_pickled_stream_env_goes_on_in_the_same_room():
+    import pickle
+
+    env = gym.make(
+        mjnav.ENV_ID, scenes="procedural:bedroom", render_size=32, procedural_episodes=2
+    ).unwrapped
+    try:
+        room = env.reset(seed=4)[1]["scene"]
+        env.step(1)
+        copy = pickle.loads(pickle.dumps(env))
+        try:
+            assert copy.reset()[1]["scene"] == env.reset()[1]["scene"] == room
+            assert copy.reset()[1]["scene"] == env.reset()[1]["scene"] != room
+        finally:
+            copy.close()
+    finally:
+        env.close()
+
+
+def test_the_trainer_refuses_a_stream_and_takes_procedural_names():
+    pytest.importorskip("torch")
+    from agents.crest.rl.presets import TrainConfig
+
+    with pytest.raises(ValueError, match="which the trainer does not take yet"):
+        TrainConfig(scenes="procedural")
+    assert TrainConfig(scenes="kitchen_p1,bedroom_p2").scenes == ("kitchen_p1", "bedroom_p2")

@@ -116,7 +116,7 @@ def _layout_problem(doc: dict[str, Any]) -> str | None:
     """What is wrong with a checkpoint's parts that every reader uses (None: nothing)."""
     from agents.crest.model.factory import VARIANTS
 
-    if doc["variant"] not in VARIANTS:
+    if not isinstance(doc["variant"], str) or doc["variant"] not in VARIANTS:
         return f"variant {doc['variant']!r} is none of {list(VARIANTS)}"
     for part in ("model_config", "train_config", "env", "model"):
         if not isinstance(doc[part], dict):
@@ -325,6 +325,7 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
             f"--init-from {path} is a {doc['variant']!r} checkpoint; this run trains {variant!r}"
         )
     src, dst = doc["model"], policy.state_dict()
+    from_gt = doc["env"].get("perception", "gt") == "gt"
     missing, extra = sorted(set(dst) - set(src)), sorted(set(src) - set(dst))
     if missing or extra:
         raise CheckpointError(
@@ -338,12 +339,19 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
             weights[name] = have
         elif (
             name == _TOKEN_PROJECTION
+            and from_gt
             and have.dim() == want.dim() == 2
             and have.shape[0] == want.shape[0]
-            and have.shape[1] < want.shape[1]
+            and want.shape[1] - have.shape[1] == policy.encoder.local_feature.appearance_dim
         ):
             pad = torch.zeros(want.shape[0], want.shape[1] - have.shape[1], dtype=have.dtype)
             weights[name] = torch.cat([pad, have], dim=1)
+        elif name == _TOKEN_PROJECTION:
+            raise CheckpointError(
+                f"--init-from {path} reads perception {doc['env'].get('perception', 'gt')!r} "
+                f"with detection tokens of width {have.shape[1]}; this run's are "
+                f"{want.shape[1]} wide: start from a ground-truth run or one of the same detector"
+            )
         else:
             raise CheckpointError(
                 f"--init-from {path}: weight {name} is {tuple(have.shape)} there and "

@@ -160,6 +160,12 @@ class TrainConfig:
                 raise ValueError("scenes must not be empty")
         elif "," in scenes:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
+        elif scenes.startswith("procedural"):
+            raise ValueError(
+                f"scenes {scenes!r} is a stream of procedural rooms, which the trainer does not "
+                "take yet (its envs are pinned to named scenes): give a split, or names of "
+                "catalogue or procedural rooms (e.g. 'kitchen_p1,bedroom_p2')"
+            )
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "model", dict(self.model))
         if self.init_from is not None and (
