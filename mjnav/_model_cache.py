@@ -9,12 +9,18 @@ reads. Change any of them and the old folder is no longer read. ``MJNAV_CACHE_DI
 the cache off. Files are written atomically and end in a SHA-256 of the model bytes: one that
 cannot be read, or whose bytes changed on disk (MuJoCo loads a flipped byte without a word), is
 compiled again and replaced. Only scenes with a recipe (``Scene.key``) are stored.
+
+Beside the models, ``navmesh/`` keeps each scene's navmesh arrays (``navigation``'s scene grid:
+the free masks, the reachable lattice and the geodesic fields of the targets met so far), in a
+folder that also names the navigation and visibility source, so that a cold reset loads what the
+first one computed (distance fields: 20-60 ms a target) instead of computing it again.
 """
 
 from __future__ import annotations
 
 import functools
 import hashlib
+import io
 import os
 from pathlib import Path
 
@@ -91,21 +97,30 @@ _TRAILER = b"MJNAV-SHA256"
 _DIGEST = 32
 
 
+def _read_blob(path: Path | None) -> bytes | None:
+    """The body of a stored file whose digest matches (None: absent, unreadable or changed)."""
+    if path is None or not path.is_file():
+        return None
+    data = path.read_bytes()
+    cut = len(data) - _DIGEST - len(_TRAILER)
+    body, mark, digest = data[:cut], data[cut:-_DIGEST], data[-_DIGEST:]
+    if cut < 0 or mark != _TRAILER or hashlib.sha256(body).digest() != digest:
+        return None  # truncated, edited, bit rot, or a file of an older mjnav
+    return body
+
+
+def _write_blob(path: Path, body: bytes) -> None:
+    with atomic_write(path, "wb") as f:
+        f.write(body + _TRAILER + hashlib.sha256(body).digest())
+
+
 def load(key: tuple | None) -> mujoco.MjModel | None:
     """The stored model of recipe ``key``, or None (none stored, cache off, unreadable file, or
     bytes that no longer match their digest)."""
     try:
-        path = _path(key) if key is not None else None
-        if path is None or not path.is_file():
+        body = _read_blob(_path(key) if key is not None else None)
+        if body is None:
             return None
-        data = path.read_bytes()
-        body, mark, digest = (
-            data[: -_DIGEST - len(_TRAILER)],
-            data[-_DIGEST - len(_TRAILER) : -_DIGEST],
-            data[-_DIGEST:],
-        )
-        if mark != _TRAILER or hashlib.sha256(body).digest() != digest:
-            return None  # truncated, edited, bit rot, or a file of an older mjnav
         return mujoco.MjModel.from_binary_path("model.mjb", {"model.mjb": body})
     except Exception:  # unreadable (permissions), truncated or foreign: compiled again
         return None
@@ -119,8 +134,56 @@ def store(key: tuple | None, model: mujoco.MjModel) -> None:
             return
         buffer = np.empty(mujoco.mj_sizeModel(model), dtype=np.uint8)
         mujoco.mj_saveModel(model, None, buffer)
-        body = buffer.tobytes()
-        with atomic_write(path, "wb") as f:
-            f.write(body + _TRAILER + hashlib.sha256(body).digest())
+        _write_blob(path, buffer.tobytes())
+    except OSError:
+        pass
+
+
+#: The modules whose source decides a scene's navmesh arrays besides its model: the lattice,
+#: the geodesic grids and the visibility rule's ray casts.
+_NAV_SOURCES = ("navigation.py", "sim.py")
+
+
+@functools.cache
+def _nav_digest() -> str:
+    root = Path(__file__).parent
+    h = hashlib.sha256()
+    for name in _NAV_SOURCES:
+        h.update((root / name).read_bytes())
+    return h.hexdigest()[:12]
+
+
+def _grid_path(key: tuple, resolution: float) -> Path | None:
+    root = cache_dir()
+    if root is None or is_procedural(key[0]):
+        return None
+    name, attempt = key
+    folder = root / "navmesh" / f"{fingerprint()}-{_nav_digest()}"
+    return folder / f"{name}-{attempt}-{resolution:g}.npz"
+
+
+def load_arrays(key: tuple | None, resolution: float) -> dict[str, np.ndarray] | None:
+    """The navmesh arrays stored for recipe ``key`` at ``resolution`` (``navigation``'s scene
+    grid: lattice, free masks, reachable points, the geodesic fields computed so far), or None
+    (none stored, cache off, or a file whose bytes changed: computed again)."""
+    try:
+        body = _read_blob(_grid_path(key, resolution) if key is not None else None)
+        if body is None:
+            return None
+        with np.load(io.BytesIO(body), allow_pickle=False) as z:
+            return {k: z[k] for k in z.files}
+    except Exception:  # unreadable or foreign: computed again
+        return None
+
+
+def store_arrays(key: tuple | None, resolution: float, arrays: dict[str, np.ndarray]) -> None:
+    """Keep a scene grid's arrays (best effort, as ``store``); a later call replaces the file."""
+    try:
+        path = _grid_path(key, resolution) if key is not None else None
+        if path is None:
+            return
+        buffer = io.BytesIO()
+        np.savez(buffer, **arrays)
+        _write_blob(path, buffer.getvalue())
     except OSError:
         pass

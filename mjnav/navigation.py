@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from mjnav import geometry
+from mjnav import _model_cache, geometry
 from mjnav._cache import LRU
 from mjnav.rules import (
     AGENT_RADIUS,
@@ -48,6 +48,39 @@ class _SceneGrid:
     fields: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     points: dict[int, np.ndarray] = field(default_factory=dict)
 
+    def to_arrays(self) -> dict[str, np.ndarray]:
+        """The grid as named arrays (for the disk cache, ``_model_cache.store_arrays``)."""
+        out = {
+            "shape": np.array([self.nx, self.ny]),
+            "cells": self.cells,
+            "free_strict": self.free_strict,
+            "free_relaxed": self.free_relaxed,
+        }
+        if self.reachable is not None:
+            out["reachable"] = self.reachable
+        for cat, (heur, succ) in self.fields.items():
+            out[f"heuristic_{cat}"], out[f"success_{cat}"] = heur, succ
+        for cat, pts in self.points.items():
+            out[f"points_{cat}"] = pts
+        return out
+
+    @classmethod
+    def from_arrays(cls, a: dict[str, np.ndarray]) -> _SceneGrid:
+        """The grid ``to_arrays`` wrote (KeyError or ValueError for arrays that are not one)."""
+        nx, ny = (int(v) for v in a["shape"])
+        grid = cls(nx, ny, *_frozen(a["cells"], a["free_strict"], a["free_relaxed"]))
+        if grid.cells.shape != (nx * ny, 2) or grid.free_strict.shape != (nx, ny):
+            raise ValueError("stored navmesh arrays of another shape")
+        if "reachable" in a:
+            (grid.reachable,) = _frozen(a["reachable"])
+        for name, value in a.items():
+            kind, _, cat = name.partition("_")
+            if kind == "heuristic":
+                grid.fields[int(cat)] = _frozen(value, a[f"success_{cat}"])
+            elif kind == "points":
+                grid.points[int(cat)] = _frozen(value)[0]
+        return grid
+
     @classmethod
     def of(cls, sim: Simulator, resolution: float) -> _SceneGrid:
         w, d = sim.scene.layout.size
@@ -65,6 +98,18 @@ class _SceneGrid:
             nx, ny
         )
         return cls(nx, ny, *_frozen(cells, free_strict, free_relaxed))
+
+
+def _stored_or_new(sim: Simulator, resolution: float) -> _SceneGrid:
+    """The scene's grid from the disk cache (as a process that met the scene before left it),
+    or computed."""
+    stored = _model_cache.load_arrays(sim.scene.key, resolution)
+    if stored is not None:
+        try:
+            return _SceneGrid.from_arrays(stored)
+        except (KeyError, ValueError, TypeError):
+            pass  # arrays that are not a grid: computed again (and replaced)
+    return _SceneGrid.of(sim, resolution)
 
 
 def _frozen(*arrays: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -100,7 +145,7 @@ class NavMesh:
         # What depends on the scene alone (grids, start lattice, fields: about 1 MB) is shared by
         # every navmesh of the same scene recipe in this process, so a scene met again is cheap.
         key = None if sim.scene.key is None else (sim.scene.key, resolution)
-        self._grid = grid = _GRIDS.get_or_make(key, lambda: _SceneGrid.of(sim, resolution))
+        self._grid = grid = _GRIDS.get_or_make(key, lambda: _stored_or_new(sim, resolution))
         self.nx, self.ny, self.cells = grid.nx, grid.ny, grid.cells
         self.free_strict, self.free_relaxed = grid.free_strict, grid.free_relaxed
         self._fields, self._points = grid.fields, grid.points
@@ -111,6 +156,7 @@ class NavMesh:
         """Free 0.25 m lattice points in the largest region connected by MOVE_AHEAD, as (N, 2)."""
         if self._grid.reachable is None:
             (self._grid.reachable,) = _frozen(self._largest_component())
+            self._persist()
         return self._grid.reachable
 
     def _largest_component(self) -> np.ndarray:
@@ -228,7 +274,12 @@ class NavMesh:
             )
             got = _frozen(heur, succ)
             self._fields[category] = got
+            self._persist()
         return got
+
+    def _persist(self) -> None:
+        """Write the scene grid to the disk cache (after it gained a field or its lattice)."""
+        _model_cache.store_arrays(self.sim.scene.key, self.res, self._grid.to_arrays())
 
     def _sees_any(self, x: float, y: float, category: int) -> bool:
         """Line of sight from the eye at (x, y) to a target point within 1.5 m, any direction."""

@@ -452,5 +452,10 @@ def test_mjnav_eval_reports_a_bad_checkpoint_without_a_traceback(tmp_path, capsy
 def test_docs_list_every_reader_tested_here():
     doc = (REPO / "docs" / "files.md").read_text()
     listed = set(re.findall(r"^\| \*\*([^*]+)\*\*", doc, flags=re.M))
-    tested = {r.name for r in READERS} | {"compiled model cache", "run logs on --resume"}
+    # The two caches and the logs on --resume have tests of their own (named in the doc).
+    tested = {r.name for r in READERS} | {
+        "compiled model cache",
+        "navmesh cache",
+        "run logs on --resume",
+    }
     assert listed == tested, f"docs/files.md lists {sorted(listed)}, tests hold {sorted(tested)}"

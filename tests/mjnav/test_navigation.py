@@ -125,3 +125,47 @@ def test_distance_to_success_is_finite_at_every_shipped_start():
         _, info = env.reset(options=ep.reset_options())
         assert np.isfinite(info["distance_to_success"]) and info["distance_to_success"] >= 0, ep
     env.close()
+
+
+def test_a_navmesh_loaded_from_the_disk_cache_is_the_one_computed(tmp_path, monkeypatch):
+    """A process that meets a scene some process met before loads its navmesh arrays (lattice,
+    free masks, the fields of the targets met) from the disk cache: the same arrays, the same
+    paths and distances; arrays whose bytes changed are computed again."""
+    from mjnav import _model_cache, navigation
+    from mjnav.env import World
+
+    monkeypatch.setenv("MJNAV_CACHE_DIR", str(tmp_path))
+
+    def fresh_world() -> World:
+        monkeypatch.setattr(navigation, "_GRIDS", navigation.LRU(8))  # a new process's memo
+        return World("bedroom_03", 32)
+
+    first = fresh_world()
+    start = LatticePose(*first.nav.reachable_points()[0], yaw=2, pitch=0)
+    cats = sorted({int(c) for c in first.sim.instance_category})[:3]
+    want = {c: (first.nav.shortest_path(start, c), first.nav.distance_to_success(start, c))
+            for c in cats}  # fmt: skip
+    computed = first.nav._grid.to_arrays()
+    first.close()
+    (stored,) = tmp_path.rglob("*.npz")
+    calls = []
+    real = navigation._SceneGrid.of
+    monkeypatch.setattr(navigation._SceneGrid, "of", lambda *a: calls.append(1) or real(*a))
+    again = fresh_world()
+    try:
+        assert not calls, "the grid was computed although it was stored"
+        loaded = again.nav._grid.to_arrays()
+        assert sorted(loaded) == sorted(computed)
+        for name, value in computed.items():
+            np.testing.assert_array_equal(loaded[name], value, err_msg=name)
+        for c in cats:
+            assert again.nav.shortest_path(start, c) == want[c][0]
+            assert again.nav.distance_to_success(start, c) == want[c][1]
+    finally:
+        again.close()
+    data = bytearray(stored.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    stored.write_bytes(bytes(data))
+    assert _model_cache.load_arrays(("bedroom_03", None), navigation.CELL) is None
+    fresh_world().close()
+    assert calls, "a changed file was used"
