@@ -119,3 +119,23 @@ def test_a_resume_cannot_change_where_the_run_started(gt_run, tmp_path, capsys):
     assert train.main(resume) == 2
     err = capsys.readouterr().err
     assert "cannot resume" in err and "init_from" in err
+
+
+def test_a_learned_run_starts_only_a_run_of_the_same_detector_width(tmp_path, capsys):
+    """Learned to learned copies every weight when the detectors' appearance widths agree, and
+    refuses, naming both perceptions' widths, when they do not (no silent column shift)."""
+    from agents.crest.perception import Detector, DetectorConfig, DetectorNet
+
+    torch.manual_seed(0)
+    narrow = Detector(DetectorNet(DetectorConfig(image_size=32, appearance_dim=16)))
+    narrow_path = narrow.save(tmp_path / "narrow.pt")
+    wide_path = random_detector().save(tmp_path / "wide.pt")
+    src = tmp_path / "src"
+    base = [*TINY, "--total-steps", "16"]
+    assert train.main([*base, "--out", str(src), "--perception", str(narrow_path)]) == 0
+    same = [*base, "--out", str(tmp_path / "same"), "--perception", str(narrow_path)]
+    assert train.main([*same, "--init-from", str(src / "last.pt")]) == 0
+    other = [*base, "--out", str(tmp_path / "other"), "--perception", str(wide_path)]
+    assert train.main([*other, "--init-from", str(src / "last.pt")]) == 2
+    err = capsys.readouterr().err
+    assert "narrow.pt" in err and "start from a ground-truth run or one of the same detector" in err
