@@ -156,7 +156,8 @@ def test_a_checkpoint_write_that_runs_out_of_space_keeps_the_last_one(tmp_path, 
     def payload(step: int) -> dict:
         g = torch.Generator().manual_seed(step)
         model = {f"w{i}": torch.randn(160, 160, generator=g) for i in range(4)}
-        return {"variant": "crest", "model_config": {}, "train_config": {}, "env": {},
+        env = {"render_size": 32, "scenes": ["bathroom_07"]}
+        return {"variant": "crest", "model_config": {}, "train_config": {}, "env": env,
                 "model": model, "step": step}  # fmt: skip
 
     path = tmp_path / "last.pt"
