@@ -27,7 +27,6 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from mjnav.catalog import is_procedural
 from mjnav.fileio import atomic_write
 
 #: Version of the stored files' layout (2: the mjb bytes and their digest), in the fingerprint.
@@ -87,8 +86,6 @@ def _path(key: tuple) -> Path | None:
     if root is None:
         return None
     name, attempt = key
-    if is_procedural(name):  # an unbounded stream would fill the disk
-        return None
     return root / "models" / fingerprint() / f"{name}-{attempt}.mjb"
 
 
@@ -155,7 +152,7 @@ def _nav_digest() -> str:
 
 def _grid_path(key: tuple, resolution: float) -> Path | None:
     root = cache_dir()
-    if root is None or is_procedural(key[0]):
+    if root is None:
         return None
     name, attempt = key
     folder = root / "navmesh" / f"{fingerprint()}-{_nav_digest()}"

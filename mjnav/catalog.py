@@ -58,7 +58,7 @@ SPLIT_RANGES: dict[str, range] = {
 PROCEDURAL = "procedural"
 #: Seeds of procedural rooms: ``{kind}_p{seed}`` with 0 <= seed < 2**63.
 PROCEDURAL_SEEDS = 2**63
-_PROCEDURAL_NAME = re.compile(r"^(kitchen|living_room|bedroom|bathroom)_p(0|[1-9][0-9]{0,18})$")
+_PROCEDURAL_NAME = re.compile(rf"^({'|'.join(KINDS)})_p(0|[1-9][0-9]{{0,18}})$")
 
 
 def procedural_name(kind: str, seed: int) -> str:

@@ -149,31 +149,30 @@ class ObjectNavEnv(gym.Env):
         return self._worlds.get_or_make(name, lambda: self._make_world(name))
 
     def _make_world(self, name: str) -> World:
+        if not is_procedural(name):
+            return World(name, self.config.render_size)
         try:
             world = World(name, self.config.render_size)
-        except RuntimeError as err:  # no candidate layout of a procedural name passed
-            if not is_procedural(name):
-                raise
+        except RuntimeError as err:  # no candidate layout of the name passed
             raise InvalidRoomError(f"procedural room {name}: {err}; give another seed") from err
-        if is_procedural(name):
-            problems = world.problems()
-            if problems:
-                world.close()
-                raise InvalidRoomError(
-                    f"procedural room {name} fails the catalogue's checks: "
-                    + "; ".join(problems[:3])
-                    + "; give another seed"
-                )
+        problems = world.problems()
+        if problems:
+            world.close()
+            raise InvalidRoomError(
+                f"procedural room {name} fails the catalogue's checks: "
+                + "; ".join(problems[:3])
+                + "; give another seed"
+            )
         return world
 
-    def _draw_room(self, rng: np.random.Generator, seeded: bool) -> World:
+    def _draw_room(self, rng: np.random.Generator) -> World:
         """The world of this reset in a procedural stream: the current room while it has
-        episodes left (``procedural_episodes``) and the reset gave no seed, else a new room of
-        a kind drawn from the stream, its seed drawn from ``rng``; a room the checks refuse is
-        replaced by the next draw."""
+        episodes left (``procedural_episodes``; a seeded reset has cleared it), else a new room
+        of a kind drawn from the stream, its seed drawn from ``rng``; a room the checks refuse
+        is replaced by the next draw."""
         kinds = self.config.stream_kinds
         assert kinds is not None
-        if not seeded and self._room_left > 0 and self._room is not None:
+        if self._room_left > 0 and self._room is not None:
             self._room_left -= 1
             return self._get_world(self._room)
         for _ in range(MAX_ROOM_DRAWS):
@@ -205,7 +204,7 @@ class ObjectNavEnv(gym.Env):
         names = self.config.scene_names
         scene = options.get("scene")
         if scene is None and self.config.stream_kinds is not None:
-            world = self._draw_room(rng, seeded=seed is not None)
+            world = self._draw_room(rng)
             scene = world.scene.name
         else:
             if scene is None:

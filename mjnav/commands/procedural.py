@@ -34,7 +34,7 @@ def survey(seeds: int, worlds: int, kinds: tuple[str, ...] = KINDS, size: int = 
         The counts and times (``mjnav scenes procedural --json``'s document).
     """
     from mjnav.env import World
-    from mjnav.layout.rooms import _plan_once, problems
+    from mjnav.layout.rooms import MAX_CANDIDATES, candidates
 
     if seeds < 1 or not 0 <= worlds <= seeds:
         raise ValueError(f"need seeds >= 1 and 0 <= worlds <= seeds, got {seeds}, {worlds}")
@@ -44,16 +44,15 @@ def survey(seeds: int, worlds: int, kinds: tuple[str, ...] = KINDS, size: int = 
     for seed in range(seeds):
         name = procedural_name(kinds[seed % len(kinds)], seed)
         t0 = time.perf_counter()
-        for k in range(50):
-            found = problems(_plan_once(name, k))
+        for n, (_, found) in enumerate(candidates(name), start=1):
             if not found:
+                attempts[n] += 1
                 break
             for p in found:
                 refused["unfindable" if p.endswith("unfindable") else "too few targets"] += 1
-        else:
-            raise RuntimeError(f"{name}: 50 candidate layouts refused")  # pragma: no cover
+        else:  # pragma: no cover
+            raise RuntimeError(f"{name}: {MAX_CANDIDATES} candidate layouts refused")
         plan_s.append(time.perf_counter() - t0)
-        attempts[k + 1] += 1
     build_s: list[float] = []
     check_s: list[float] = []
     invalid: list[dict[str, Any]] = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 
 import numpy as np
 
@@ -312,6 +313,18 @@ def problems(layout: Layout) -> list[str]:
     return out
 
 
+#: Candidate layouts a name is given before ``plan`` gives up.
+MAX_CANDIDATES = 50
+
+
+def candidates(name: str) -> Iterator[tuple[Layout, list[str]]]:
+    """The candidate layouts of scene `name` in order (attempts 0, 1, ...), each with its
+    ``problems``: ``plan`` takes the first without any, the procedural survey counts the rest."""
+    for k in range(MAX_CANDIDATES):
+        layout = _plan_once(name, k)
+        yield layout, problems(layout)
+
+
 def plan(name: str, attempt: int | None = None) -> Layout:
     """Plan the layout of scene `name`.
 
@@ -321,8 +334,7 @@ def plan(name: str, attempt: int | None = None) -> Layout:
     """
     if attempt is not None:
         return _plan_once(name, attempt)
-    for k in range(50):
-        layout = _plan_once(name, k)
-        if not problems(layout):
+    for layout, found in candidates(name):
+        if not found:
             return layout
     raise RuntimeError(f"no candidate layout of {name} passed the planning checks")

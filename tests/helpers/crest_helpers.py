@@ -1,6 +1,6 @@
 """Test helpers of the CResT tests: mjnav's spaces without an env, random observation batches, and
-the arguments of a tiny training run (``from crest_helpers import ...``: pytest puts
-tests/helpers on sys.path)."""
+the arguments (and a built trainer) of a tiny training run (``from crest_helpers import ...``:
+pytest puts tests/helpers on sys.path)."""
 
 from __future__ import annotations
 
@@ -120,6 +120,25 @@ def cut_state_embedding(policy: Any) -> bool:
         linears[-1].weight.zero_()
         linears[-1].bias.fill_(-1.0)
     return True
+
+
+def trainer_from(argv: list[str]) -> Any:
+    """The ``Trainer`` that ``agents.crest.train.main(argv)`` would run, built but not run (close
+    it with ``close_trainer``)."""
+    from pathlib import Path
+
+    from agents.crest import train
+    from agents.crest.rl.trainer import Trainer
+
+    args = train.build_parser().parse_args(argv)
+    cfg, doc = train._resolve_config(args)
+    return Trainer(cfg, Path(args.out), doc, quiet=True)
+
+
+def close_trainer(t: Any) -> None:
+    """Close what ``trainer_from`` opened: its envs and its process group."""
+    t.envs.close()
+    t.dist.close()
 
 
 def random_detector(size: int = 32, seed: int = 0) -> Any:

@@ -11,6 +11,7 @@ from typing import Any
 
 from agents.crest.model.factory import VARIANTS
 from agents.crest.rl.argtypes import argtype, literal
+from mjnav.catalog import stream_kinds
 
 #: Small scenes, one per kind except the large living rooms (smallest floor area of each kind's
 #: train scenes): the ``quick`` preset learns on these.
@@ -160,7 +161,7 @@ class TrainConfig:
                 raise ValueError("scenes must not be empty")
         elif "," in scenes:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
-        elif scenes.startswith("procedural"):
+        elif stream_kinds(scenes) is not None:
             raise ValueError(
                 f"scenes {scenes!r} is a stream of procedural rooms, which the trainer does not "
                 "take yet (its envs are pinned to named scenes): give a split, or names of "

@@ -10,27 +10,15 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
-from crest_helpers import TINY_TRAIN_ARGV, random_detector
+from crest_helpers import TINY_TRAIN_ARGV, close_trainer, random_detector, trainer_from
 
 import mjnav
 from agents.crest import train
 from agents.crest.agent import policy_space
 from agents.crest.repo import file_sha256
 from agents.crest.rl import checkpoint as ckpt
-from agents.crest.rl import trainer as trainer_mod
 
 TINY = TINY_TRAIN_ARGV
-
-
-def _trainer_from(argv: list[str]) -> trainer_mod.Trainer:
-    args = train.build_parser().parse_args(argv)
-    cfg, doc = train._resolve_config(args)
-    return trainer_mod.Trainer(cfg, Path(args.out), doc, quiet=True)
-
-
-def _close(t: trainer_mod.Trainer) -> None:
-    t.envs.close()
-    t.dist.close()
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +36,7 @@ def test_a_ground_truth_run_starts_a_run_from_pixels_that_acts_as_it_did(gt_run,
     det_path = random_detector().save(tmp_path / "det.pt")
     out = tmp_path / "pixels"
     argv = [*TINY, "--out", str(out), "--total-steps", "32", "--perception", str(det_path)]
-    t = _trainer_from([*argv, "--init-from", str(gt_run)])
+    t = trainer_from([*argv, "--init-from", str(gt_run)])
     try:
         src = ckpt.load(gt_run)
         gt_policy = ckpt.build_from_checkpoint(
@@ -88,7 +76,7 @@ def test_a_ground_truth_run_starts_a_run_from_pixels_that_acts_as_it_did(gt_run,
             got = t.policy.encode(batch(pixel_obs))
         torch.testing.assert_close(got, want, rtol=0, atol=1e-6)
     finally:
-        _close(t)
+        close_trainer(t)
     # The run trains, records where it started, and a resume keeps that record.
     assert train.main([*argv, "--init-from", str(gt_run)]) == 0
     doc = ckpt.load(out / "last.pt")

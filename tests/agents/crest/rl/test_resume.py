@@ -11,29 +11,17 @@ from __future__ import annotations
 
 import json
 import random
-from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
-from crest_helpers import TINY_TRAIN_ARGV, FullDisk
+from crest_helpers import TINY_TRAIN_ARGV, FullDisk, close_trainer, trainer_from
 
 from agents.crest import train
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl import trainer as trainer_mod
 
 TINY = TINY_TRAIN_ARGV
-
-
-def _trainer_from(argv: list[str]) -> trainer_mod.Trainer:
-    args = train.build_parser().parse_args(argv)
-    cfg, doc = train._resolve_config(args)
-    return trainer_mod.Trainer(cfg, Path(args.out), doc, quiet=True)
-
-
-def _close(t: trainer_mod.Trainer) -> None:
-    t.envs.close()
-    t.dist.close()
 
 
 def test_resume_restores_weights_adam_state_rng_and_counters(tmp_path):
@@ -45,11 +33,11 @@ def test_resume_restores_weights_adam_state_rng_and_counters(tmp_path):
     torch.manual_seed(999)
     random.seed(999)
 
-    fresh = _trainer_from([*base, "--total-steps", "64"])  # no --resume: seeded from cfg.seed
+    fresh = trainer_from([*base, "--total-steps", "64"])  # no --resume: seeded from cfg.seed
     fresh_model = {k: v.clone() for k, v in fresh.policy.state_dict().items()}
     fresh_rng = torch.get_rng_state().clone()
-    _close(fresh)
-    t = _trainer_from([*base, "--resume", "--total-steps", "64"])
+    close_trainer(fresh)
+    t = trainer_from([*base, "--resume", "--total-steps", "64"])
     try:
         # The weights are the checkpoint's, and they differ from a fresh init of the same seed
         # (one PPO update moved them), so a restore that skips the weights fails here.
@@ -85,7 +73,7 @@ def test_resume_restores_weights_adam_state_rng_and_counters(tmp_path):
         assert (t.step, t.update_idx, t.episodes) == (16, 1, doc["episodes"])
         assert t.best_val == doc["best_val"]
     finally:
-        _close(t)
+        close_trainer(t)
 
 
 def _scripted_validate(monkeypatch, successes: list[float]) -> list[int]:
