@@ -4,8 +4,8 @@ Always: contact sheets of one scene per kind, and the oracle and random agents o
 episodes (the reference rows of the paper's Table 1). With the ``viz`` extra: those episodes
 recorded to ``episodes.rrd``. With the ``agent`` extra: a short training run of the quick preset,
 its evaluation, and its episodes recorded too; then the agent shipped in
-``models/checkpoints/`` (a source checkout): its stored test-list row and two recorded episodes
-on unseen val scenes.
+``models/checkpoints/`` (a source checkout), the one from pixels: its stored test-list row and
+two recorded episodes on unseen val scenes.
 """
 
 from __future__ import annotations
@@ -129,30 +129,43 @@ def _quick_training(out: Path, minutes: float, has_viz: bool) -> list[str]:
     return lines
 
 
-#: The agent shipped in the repository (how it was made: its ``meta`` and
-#: docs/results.md); its test-list row is stored beside it (``mjnav eval ... --split test``).
-SHIPPED = Path(__file__).resolve().parents[2] / "models" / "checkpoints" / "crest.pt"
-SHIPPED_TEST = SHIPPED.with_name("crest_test.json")
+_ROOT = Path(__file__).resolve().parents[2]
+#: The headline agent shipped in the repository, from pixels: its inputs are ``rgb`` and
+#: ``target`` only, its detections made by the shipped detector it is bound to (how it was made:
+#: its ``meta`` and docs/results.md). Its test-list row is stored (``mjnav eval ... --split test``).
+SHIPPED = _ROOT / "models" / "checkpoints" / "crest_rgb.pt"
+SHIPPED_TEST = _ROOT / "docs" / "results" / "test_crest_rgb.json"
+#: The upper bound: the same network reading the env's ground-truth detections (an oracle).
+UPPER_BOUND_TEST = _ROOT / "models" / "checkpoints" / "crest_test.json"
 
 
 def _shipped_agent(out: Path, has_viz: bool) -> list[str]:
-    """Record the shipped agent's episodes (optimal length >= 5) and print its test row."""
+    """Record the shipped pixel agent's episodes (optimal length >= 5) and print its test row."""
     if not SHIPPED.is_file():
         print(f"[5/5] no shipped agent at {SHIPPED} (a source checkout has it)")
         return []
-    lines = ["", f"Shipped agent: {SHIPPED}"]
-    print(f"[5/5] the shipped agent {SHIPPED.name}: its test-list row, and 2 recorded episodes")
+    lines = ["", f"Shipped agent, from pixels (rgb + target): {SHIPPED}"]
+    print(f"[5/5] the shipped agent {SHIPPED.name} (from pixels): its test-list row, 2 episodes")
     if SHIPPED_TEST.is_file():
         from mjnav.episodes.scoring import format_result
 
         table = format_result(read_json(SHIPPED_TEST, "an eval result (mjnav eval --json)"))
         print(table)
         lines += ["", "```", table, "```"]
+    if UPPER_BOUND_TEST.is_file():
+        bound = read_json(UPPER_BOUND_TEST, "an eval result (mjnav eval --json)")
+        sr = bound["success"]
+        note = f"upper bound, perfect perception (crest.pt on ground-truth detections): SR {sr:.3f}"
+        print(f"      {note}")
+        lines.append(f"The {note}.")
     if has_viz:
+        from agents.crest.rl.checkpoint import load as load_checkpoint
         from mjnav.commands.record import record
 
+        # The agent sees frames at its own render size (its detector was trained on them).
+        size = int(load_checkpoint(SHIPPED)["env"]["render_size"])
         rrd = out / "crest_shipped.rrd"
-        done = record(rrd, scenes="val", agent=f"checkpoint:{SHIPPED}", episodes=2, size=128,
+        done = record(rrd, scenes="val", agent=f"checkpoint:{SHIPPED}", episodes=2, size=size,
                       min_optimal=MIN_OPTIMAL, quiet=True)  # fmt: skip
         print(done, file=sys.stderr)
         lines.append(f"its episodes on unseen val scenes: rerun {rrd}")

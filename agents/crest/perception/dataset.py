@@ -37,6 +37,9 @@ from mjnav.fileio import BadFileError
 #: Frames per scene of each split by default: 80 x 300 train, 20 x 100 val and test frames.
 DEFAULT_FRAMES: dict[str, int] = {"train": 300, "val": 100, "test": 100}
 
+#: How much more often ``--favour``'s categories are drawn by the near-target frames.
+FAVOUR_WEIGHT: float = 3.0
+
 #: The arrays of a dataset file, in order.
 ARRAYS: tuple[str, ...] = (
     "rgb",
@@ -51,7 +54,12 @@ ARRAYS: tuple[str, ...] = (
 
 
 def scene_frames(
-    name: str, count: int, size: int, seed: int, near: float = 0.0
+    name: str,
+    count: int,
+    size: int,
+    seed: int,
+    near: float = 0.0,
+    favour: Sequence[str] = (),
 ) -> dict[str, np.ndarray]:
     """Render ``count`` labelled frames of one scene from random reachable lattice poses.
 
@@ -63,6 +71,8 @@ def scene_frames(
         near: Fraction of the frames taken near a target (``near_pose``): a category present
             drawn uniformly (so a rare category is as frequent as a common one), then a
             reachable point within the success distance of one of its instances, facing it.
+        favour: Categories drawn ``FAVOUR_WEIGHT`` times as often as the others by the near
+            frames (the detector's weakest ones; unknown names are refused by ``generate``).
 
     Returns:
         The per-frame arrays of the module docstring (without ``scene``).
@@ -78,6 +88,11 @@ def scene_frames(
     try:
         sim, nav, table = world.sim, world.nav, world.sensors.category_table
         present = sorted({int(c) for c in sim.instance_category})
+        weights = (
+            np.array([FAVOUR_WEIGHT if CATEGORIES[c] in favour else 1.0 for c in present])
+            if favour
+            else None  # the uniform draw, as files made before ``favour`` were
+        )
         pts = nav.reachable_points()
         pitches = list(PITCH_LEVELS)
         n_cat = len(CATEGORIES)
@@ -95,7 +110,7 @@ def scene_frames(
             yaw = int(rng.integers(8)) * YAW_STEP
             pitch = pitches[int(rng.integers(len(pitches)))] * PITCH_STEP
             if near and rng.random() < near:
-                x, y, yaw = near_pose(sim, pts, present, rng, (x, y, yaw))
+                x, y, yaw = near_pose(sim, pts, present, rng, (x, y, yaw), weights)
             lp = LatticePose.at(float(x), float(y), yaw, pitch)
             sim.set_pose(lp.pose())
             frames = sim.render(rgb=True, depth=True, segmentation=True)
@@ -119,11 +134,13 @@ def near_pose(
     present: Sequence[int],
     rng: np.random.Generator,
     fallback: tuple[float, float, float],
+    weights: np.ndarray | None = None,
 ) -> tuple[float, float, float]:
     """A reachable (x, y, yaw) within the success distance of a random target instance.
 
-    The category is drawn uniformly from ``present``, then one of its instances, then a
-    reachable lattice point within 1.5 m (horizontal) of one of the instance's probe points;
+    The category is drawn from ``present`` (uniformly, or in proportion to ``weights``), then
+    one of its instances, then a reachable lattice point within 1.5 m (horizontal) of one of the
+    instance's probe points;
     the heading faces the instance's centre, or one 45-degree step off it (a third of the time
     each way) so that the object also lands near the image's edges.
 
@@ -132,7 +149,10 @@ def near_pose(
     """
     from mjnav.rules import VISIBILITY_DISTANCE, YAW_STEP
 
-    cat = present[int(rng.integers(len(present)))]
+    if weights is None:
+        cat = present[int(rng.integers(len(present)))]
+    else:
+        cat = present[int(rng.choice(len(present), p=weights / weights.sum()))]
     insts = [i for i, c in enumerate(sim.instance_category) if c == cat]
     probe = sim.instance_points[insts[int(rng.integers(len(insts)))]]
     d = np.min(
@@ -157,6 +177,7 @@ def generate(
     scenes: Sequence[str] | None = None,
     progress: bool = True,
     near: float = 0.0,
+    favour: Sequence[str] = (),
 ) -> dict[str, Any]:
     """All frames of one split, scene after scene.
 
@@ -168,14 +189,16 @@ def generate(
         scenes: A subset of the split's scenes (tests); None: all of them.
         progress: Show a tqdm bar on stderr.
         near: Fraction of frames taken near a target (``scene_frames``).
+        favour: Categories the near frames draw more often (``scene_frames``).
 
     Returns:
         The arrays of the module docstring plus ``scenes``, ``size`` and ``seed``.
 
     Raises:
-        ValueError: unknown split, a scene outside the split, or a non-positive count or size.
+        ValueError: unknown split, a scene outside the split, a non-positive count or size, or
+            an unknown category in ``favour``.
     """
-    from mjnav.catalog import scene_names
+    from mjnav.catalog import CATEGORIES, scene_names
 
     if split not in DEFAULT_FRAMES:
         raise ValueError(f"split must be one of {list(DEFAULT_FRAMES)}, got {split!r}")
@@ -190,6 +213,9 @@ def generate(
         raise ValueError(f"frames_per_scene must be >= 1 and size >= 8, got {count}, {size}")
     if not 0.0 <= near <= 1.0:
         raise ValueError(f"near must be a fraction in [0, 1], got {near}")
+    unknown = [c for c in favour if c not in CATEGORIES]
+    if unknown:
+        raise ValueError(f"favour: unknown categories {unknown}; known: {list(CATEGORIES)}")
     parts: list[dict[str, np.ndarray]] = []
     bar = None
     if progress:
@@ -197,7 +223,7 @@ def generate(
 
         bar = tqdm(total=len(names) * count, desc=f"frames {split}", unit="frame")
     for k, name in enumerate(names):
-        part = scene_frames(name, count, size, seed, near)
+        part = scene_frames(name, count, size, seed, near, favour)
         part["scene"] = np.full(count, k, np.int16)
         parts.append(part)
         if bar is not None:
@@ -206,7 +232,11 @@ def generate(
         bar.close()
     data: dict[str, Any] = {key: np.concatenate([p[key] for p in parts]) for key in ARRAYS}
     data.update(
-        scenes=np.array(names), size=np.int32(size), seed=np.int64(seed), near=np.float64(near)
+        scenes=np.array(names),
+        size=np.int32(size),
+        seed=np.int64(seed),
+        near=np.float64(near),
+        favour=np.array(list(favour), dtype=str),
     )
     return data
 
@@ -273,7 +303,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="fraction of frames taken within the success distance of a target, facing it, "
         "the category drawn uniformly (default 0: uniform poses only)",
     )
+    p.add_argument(
+        "--favour",
+        default="",
+        help=f"comma-separated categories that the near frames draw {FAVOUR_WEIGHT:g}x as often "
+        "(e.g. Pot,RemoteControl: the detector's weakest)",
+    )
     args = p.parse_args(argv)
+    favour = [c.strip() for c in args.favour.split(",") if c.strip()]
     os.environ.setdefault("MUJOCO_GL", "egl")
     for split in [s.strip() for s in args.splits.split(",") if s.strip()]:
         t0 = time.perf_counter()
@@ -284,6 +321,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 frames_per_scene=args.frames_per_scene,
                 seed=args.seed,
                 near=args.near,
+                favour=favour,
             )
         except ValueError as err:
             print(f"error: {err}", file=sys.stderr)

@@ -31,7 +31,7 @@ from agents.crest.model.global_feature import rgb_to_input
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import Detector
 from agents.crest.perception.model import DetectorConfig, DetectorNet
-from agents.crest.repo import load_torch_file, source_commit
+from agents.crest.repo import file_sha256, load_torch_file, source_commit
 from mjnav.fileio import BadFileError
 
 
@@ -226,6 +226,7 @@ def train(
     resume: bool = False,
     progress: bool = True,
     config: DetectorConfig | None = None,
+    init_from: str | Path | None = None,
 ) -> Detector:
     """Train a detector and write it to ``out``.
 
@@ -240,25 +241,48 @@ def train(
         work: Folder of ``last.pt`` and ``log.jsonl``.
         resume: Continue from ``work/last.pt``.
         progress: tqdm bar per epoch.
-        config: Architecture (default: ``DetectorConfig`` at the data's image size).
+        config: Architecture (default: ``DetectorConfig`` at the data's image size, or the
+            ``init_from`` detector's).
+        init_from: A detector file whose weights start the run (a fine-tune: the network, not
+            the optimiser or schedule, which start afresh); recorded with its SHA-256 in the
+            meta and in ``last.pt``, so that ``--resume`` refuses another start.
 
     Returns:
         The trained detector.
+
+    Raises:
+        ValueError: the data's image size differs from the config's or ``init_from``'s.
     """
     if threads:
         torch.set_num_threads(threads)
     torch.manual_seed(seed)
     data = Path(data)
     tr, va = (dataset.load(data / f"{split}.npz") for split in ("train", "val"))
+    start_from = Detector.load(init_from) if init_from is not None else None
+    if start_from is not None:
+        if config is not None and config != start_from.config:
+            raise ValueError(f"init_from {init_from} has config {start_from.config}, not {config}")
+        config = start_from.config
     config = config or DetectorConfig(image_size=int(tr["size"]))
     (rgb, tgt), (vrgb, vtgt) = _frames(tr, config), _frames(va, config)
     weight = class_weights(tgt, config.num_categories + 1)
     net = DetectorNet(config)
+    if start_from is not None:
+        net.load_state_dict(start_from.net.state_dict())
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
     total = epochs * -(-len(rgb) // batch_size)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total, pct_start=0.15)
     last, log_path = Path(work) / "last.pt", Path(work) / "log.jsonl"
-    run_args = {"epochs": epochs, "batch_size": batch_size, "lr": lr, "seed": seed}
+    run_args: dict[str, Any] = {
+        "epochs": epochs,
+        "batch_size": batch_size,
+        "lr": lr,
+        "seed": seed,
+        # None for a run from scratch (and for a last.pt made before the option existed).
+        "init_from": None
+        if init_from is None
+        else {"path": str(init_from), "sha256": file_sha256(init_from)},
+    }
     start = _resume(last, net, opt, sched, run_args) if resume else 0
     t_start = time.perf_counter()
     net.train()
@@ -308,6 +332,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--resume", action="store_true", help="continue from WORK/last.pt")
+    p.add_argument(
+        "--init-from",
+        default=None,
+        metavar="DETECTOR",
+        help="start from this detector file's weights (a fine-tune; same architecture and size)",
+    )
     args = p.parse_args(argv)
     for name in ("epochs", "batch_size", "threads"):
         if getattr(args, name) < 1:
@@ -323,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             threads=args.threads,
             work=args.work,
             resume=args.resume,
+            init_from=args.init_from,
         )
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

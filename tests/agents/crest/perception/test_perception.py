@@ -239,3 +239,42 @@ def test_the_fast_post_processing_matches_the_softmax_everywhere_path(frames):
     np.testing.assert_array_equal(rows1[..., 1:], rows0[..., 1:])
     np.testing.assert_allclose(rows1[..., 0], rows0[..., 0], atol=1e-6)
     np.testing.assert_allclose(feats1, feats0, atol=1e-5)
+
+
+def test_favoured_categories_are_drawn_more_often_by_the_near_frames():
+    from mjnav.catalog import CATEGORIES
+
+    kw = {"frames_per_scene": 24, "size": 32, "scenes": ["bedroom_21"], "seed": 5, "near": 1.0}
+    plain = dataset.generate("val", progress=False, **kw)
+    present = np.flatnonzero(plain["visible"].any(0))
+    cat = int(present[np.argmin(plain["visible"][:, present].sum(0))])  # the least seen one
+    favoured = dataset.generate("val", progress=False, favour=[CATEGORIES[cat]], **kw)
+    assert list(favoured["favour"]) == [CATEGORIES[cat]] and list(plain["favour"]) == []
+    assert favoured["visible"][:, cat].sum() > plain["visible"][:, cat].sum()
+    with pytest.raises(ValueError, match="favour: unknown categories \\['Teapot'\\]"):
+        dataset.generate("val", progress=False, favour=["Teapot"], **kw)
+
+
+def test_detector_training_can_start_from_another_detectors_weights(tmp_path, frames):
+    data = tmp_path / "data"
+    dataset.save(data / "train.npz", frames)
+    dataset.save(data / "val.npz", frames)
+    start = tmp_path / "start.pt"
+    random_detector(32, seed=7).save(start)
+    kw = {"epochs": 1, "batch_size": 4, "threads": 1, "progress": False}
+    # At a learning rate of ~0 the fine-tune ends where it started; from scratch it would not.
+    tuned = det_train.train(
+        data, tmp_path / "t.pt", lr=1e-12, work=tmp_path / "w", init_from=start, **kw
+    )
+    for k, v in Detector.load(start).net.state_dict().items():
+        torch.testing.assert_close(tuned.net.state_dict()[k], v, atol=1e-6, rtol=0, msg=k)
+    assert tuned.meta["init_from"]["path"] == str(start)
+    assert len(tuned.meta["init_from"]["sha256"]) == 64
+    # --resume refuses a run that started from other weights (or from none).
+    with pytest.raises(ValueError, match="give the same values"):
+        det_train.train(data, tmp_path / "t.pt", lr=1e-12, work=tmp_path / "w", resume=True, **kw)
+    random_detector(64).save(tmp_path / "d64.pt")
+    with pytest.raises(ValueError, match="data is 32 px but the config wants 64"):
+        det_train.train(
+            data, tmp_path / "x.pt", work=tmp_path / "x", init_from=tmp_path / "d64.pt", **kw
+        )
