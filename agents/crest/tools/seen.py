@@ -93,8 +93,8 @@ def analyse(
     from agents.crest.agent import load_agent
     from agents.crest.perception import Detector
     from agents.crest.rl import checkpoint as ckpt
-    from mjnav.episodes import run_episode
-    from mjnav.episodes.scoring import episode_list, make_scoring_env
+    from mjnav.episodes import run_episodes
+    from mjnav.episodes.scoring import ProgressBar, episode_list, make_scoring_env
 
     doc = ckpt.load(checkpoint)
     if doc["env"].get("perception", "gt") == "gt":
@@ -106,34 +106,33 @@ def analyse(
     # rgb and target only reach the agent; the zone is asked of the env beside it.
     env = make_scoring_env(("rgb", "target"), int(doc["env"]["render_size"]), None)
     records: list[dict[str, Any]] = []
+    bar = ProgressBar(len(eps), f"seen {split}") if progress else None
+
+    def finished(rec: dict[str, Any]) -> None:
+        """After each episode (the watch still holds its counts): its record, and the bar."""
+        records.append(
+            {
+                "episode_id": rec["episode_id"],
+                "target": rec["target"],
+                "success": rec["success"],
+                "group": watch.group(),
+                "steps_in_zone": watch.in_zone,
+                "steps_seen_in_zone": watch.seen_in_zone,
+                "steps_seen": watch.seen,
+            }
+        )
+        if bar is not None:
+            bar(rec)
+
     try:
         agent = load_agent(checkpoint, env)
         if perception is not None:
             agent.perception = Detector.load(perception)
         watch = Watch(agent, env)
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(eps), desc="episodes", unit="ep")
-        for ep in sorted(eps, key=lambda e: e.scene):
-            rec = run_episode(env, watch, options=ep.reset_options())
-            records.append(
-                {
-                    "episode_id": ep.episode_id,
-                    "target": rec["target"],
-                    "success": rec["success"],
-                    "group": watch.group(),
-                    "steps_in_zone": watch.in_zone,
-                    "steps_seen_in_zone": watch.seen_in_zone,
-                    "steps_seen": watch.seen,
-                }
-            )
-            if bar is not None:
-                bar.update(1)
+        run_episodes(env, watch, eps, progress=finished)
+    finally:
         if bar is not None:
             bar.close()
-    finally:
         env.close()
     return {
         "checkpoint": checkpoint,

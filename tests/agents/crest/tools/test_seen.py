@@ -13,7 +13,7 @@ PIXEL_AGENT = REPO / "models" / "checkpoints" / "crest_rgb.pt"
 GT_AGENT = REPO / "models" / "checkpoints" / "crest.pt"
 
 
-def test_groups_agree_with_the_success_rule_and_add_up(capsys):
+def test_groups_agree_with_the_success_rule_and_add_up():
     result = seen.analyse(str(PIXEL_AGENT), split="val", episodes=6, progress=False)
     records, overall = result["records"], result["summary"]["overall"]
     assert len(records) == 6 and overall["episodes"] == 6
