@@ -235,3 +235,51 @@ def spheres_in_view(
     slack = r * math.sqrt(1.0 + t * t)
     inside = (z > -r) & (xr <= t * z + slack) & (xu <= t * z + slack)
     return inside | (r <= 0)
+
+
+def spheres_screen_rect(
+    centres: np.ndarray,
+    radii: np.ndarray,
+    eye: np.ndarray,
+    xmat: np.ndarray,
+    tan_half: float,
+    size: int,
+    pad: int = 2,
+) -> tuple[int, int, int, int] | None:
+    """A pixel rectangle that holds the image of every sphere, in GL order (origin bottom left).
+
+    Conservative: each sphere is bounded by its box in the camera frame, whose image lies within
+    the extreme ratios of its corners; `pad` pixels more on each side absorb rasterisation's
+    rounding. A sphere that reaches the eye's plane could cover any pixel: the whole image.
+
+    Args:
+        centres, radii: (N, 3) and (N,) spheres; none, or all out of the image, gives None.
+        eye, xmat, tan_half: the camera as in ``spheres_in_view``; ``size`` the square image's side.
+
+    Returns:
+        (left, bottom, width, height) within the image, or None for an empty image.
+    """
+    if not len(centres):
+        return None
+    cam = (centres - eye) @ xmat  # columns: right, up, backward
+    z = -cam[:, 2]
+    r = radii[:, None]
+    depths = np.stack([z - radii, z + radii], axis=1)  # nearest and farthest of each box
+    if (depths[:, 0] <= 1e-6).any():
+        return (0, 0, size, size)
+    lo = ((cam[:, :2] - r)[:, None, :] / depths[:, :, None]).min(axis=(0, 1))
+    hi = ((cam[:, :2] + r)[:, None, :] / depths[:, :, None]).max(axis=(0, 1))
+    lo_x, lo_y = lo
+    hi_x, hi_y = hi
+    half = size / 2
+
+    def pixels(lo: float, hi: float) -> tuple[int, int]:
+        a = math.floor((lo / tan_half + 1.0) * half) - pad
+        b = math.ceil((hi / tan_half + 1.0) * half) + pad
+        return max(a, 0), min(b, size)
+
+    c0, c1 = pixels(float(lo_x), float(hi_x))
+    r0, r1 = pixels(float(lo_y), float(hi_y))
+    if c1 <= c0 or r1 <= r0:
+        return None
+    return (c0, r0, c1 - c0, r1 - r0)

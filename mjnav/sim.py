@@ -31,6 +31,7 @@ from mjnav.geometry import (
     lattice_points,
     segment_box_distance,
     spheres_in_view,
+    spheres_screen_rect,
 )
 from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, STEP, VISIBILITY_DISTANCE, Pose
 from mjnav.scenes import (
@@ -65,6 +66,33 @@ def _close_live_simulators() -> None:
             pass
 
 
+class _TargetRegion:
+    """The readback buffers of a target-only segmentation pass over one pixel rectangle.
+
+    Args:
+        rect: (left, bottom, width, height) in GL order (``spheres_screen_rect``).
+        own_depth: read the colour pass's depth over the rectangle too (when the full depth
+            image is not being read anyway).
+    """
+
+    __slots__ = ("depth", "rect", "seg", "target_depth")
+
+    def __init__(self, rect: tuple[int, int, int, int], *, own_depth: bool):
+        self.rect = rect
+        _, _, w, h = rect
+        self.seg = np.empty((h, w, 3), dtype=np.uint8)
+        self.target_depth = np.empty((h, w), dtype=np.float32)
+        self.depth = np.empty((h, w), dtype=np.float32) if own_depth else None
+
+
+def _decode_segments(table: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Instance ids (int32, GL row order) of a segmentation readback through its segid table."""
+    if len(table) <= 256:  # every colour fits the red channel: no 24-bit decode
+        return table[seg[..., 0]]
+    seg = seg.astype(np.int32)
+    return table[seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)]
+
+
 class Simulator:
     """A compiled scene with an egocentric camera.
 
@@ -95,6 +123,9 @@ class Simulator:
         )
         self._index_instances()
         self._index_obstacles()
+        #: Geoms of target instances: all that the target-only segmentation pass draws.
+        self._target_geom = self.geom_instance >= 0
+        self._targets: mujoco.MjvScene | None = None
         self._cameras: dict[tuple[str, int], engine.Camera] = {}
         # Readback buffers of the ego camera (GL writes them in place, bottom row first).
         self._rgb_buffer = np.empty((size, size, 3), dtype=np.uint8)
@@ -282,24 +313,57 @@ class Simulator:
         float32 metres, and ``instance`` (H, W) int32 target-instance ids (-1 elsewhere).
 
         One scene update and at most two GL passes per call: rgb and depth come from the same
-        colour pass (dm_control's ``Camera.render`` would draw once per image), and the
-        segmentation pass is decoded through a segid -> instance table of the geoms drawn.
+        colour pass (dm_control's ``Camera.render`` would draw once per image). The instance map
+        needs a segmentation pass. Beside a colour pass, that pass draws only the target geoms
+        in view (a second, small scene), is read back only over the rectangle that their
+        bounding spheres cover, and a target pixel counts where it is no farther than the colour
+        pass's depth there: the map a segmentation pass of the whole scene gives (tested frame
+        by frame), at a fraction of its cost (docs/performance.md, "Detections without a second
+        full pass"). With no colour pass, it is one segmentation pass of the whole scene.
         """
-        cam = self._camera("ego", self.size)
+        size = self.size
+        cam = self._camera("ego", size)
         # Frustum culling: geoms whose bounding sphere lies wholly outside the view are moved to
         # a group the ego camera does not draw, for the scene update only (rays and collisions
         # read the groups too, and never run meanwhile). llvmpipe pays for every vertex, seen
         # or not; a 90 deg view sees a third or so of a room. No visible pixel changes.
         drawn = self._in_view() & self._ego_drawn
+        colour = rgb or depth
+        targets_only = segmentation and colour
         groups = self.model.geom_group
         try:
             groups[~drawn] = GROUP_CULLED
             cam.update(scene_option=self._ego_option)
+            if targets_only:
+                drawn = drawn & self._target_geom
+                groups[~drawn] = GROUP_CULLED
+                mujoco.mjv_updateScene(
+                    self.model,
+                    self.data,
+                    self._ego_option.ptr,
+                    cam._perturb.ptr,
+                    cam._render_camera.ptr,
+                    mujoco.mjtCatBit.mjCAT_ALL,
+                    self._target_scene(),
+                )
         finally:
             groups[:] = self._geom_groups
+        region: _TargetRegion | None = None
+        if targets_only and self._targets.ngeom:
+            ids = np.flatnonzero(drawn)
+            rect = spheres_screen_rect(
+                self._geom_centre[ids],
+                self._geom_radius[ids],
+                self.data.cam_xpos[self._ego_id],
+                self.data.cam_xmat[self._ego_id].reshape(3, 3),
+                self.fov_tan,
+                size,
+            )
+            if rect is not None:
+                region = _TargetRegion(rect, own_depth=not depth)
         ctx = self.physics.contexts
         with ctx.gl.make_current() as gl:
-            gl.call(self._draw, cam, rgb or depth, depth, segmentation)
+            gl.call(self._draw, cam, colour, depth, segmentation and not targets_only, region)
         out: dict[str, np.ndarray] = {}
         if rgb:
             out["rgb"] = self._rgb_buffer[::-1].copy()  # GL's first row is the image's bottom
@@ -311,15 +375,34 @@ class Simulator:
             out["depth"] = (near / (1 - self._depth_buffer[::-1] * (1 - near / far))).astype(
                 np.float32
             )
-        if segmentation:
+        if not segmentation:
+            return out
+        if not targets_only:
             table = segid_table(cam.scene.ptr, np.flatnonzero(drawn), self.geom_instance)
-            seg = self._seg_buffer[::-1]
-            if len(table) <= 256:  # every colour fits the red channel: no 24-bit decode
-                out["instance"] = table[seg[..., 0]]
-            else:
-                seg = seg.astype(np.int32)
-                out["instance"] = table[seg[..., 0] | (seg[..., 1] << 8) | (seg[..., 2] << 16)]
+            out["instance"] = _decode_segments(table, self._seg_buffer)[::-1]
+            return out
+        instance = np.full((size, size), -1, dtype=np.int32)
+        if region is not None:
+            c0, r0, w, h = region.rect
+            table = segid_table(self._targets, np.flatnonzero(drawn), self.geom_instance)
+            found = _decode_segments(table, region.seg)
+            # Occlusion: the target pass drew the targets alone, so whatever the colour pass
+            # drew nearer hides them; the same triangles give the same depth in both passes.
+            scene_depth = region.depth
+            if scene_depth is None:  # the full depth image was read: its part over the rect
+                scene_depth = self._depth_buffer[r0 : r0 + h, c0 : c0 + w]
+            found[region.target_depth > scene_depth] = -1
+            instance[size - r0 - h : size - r0, c0 : c0 + w] = found[::-1]
+        out["instance"] = instance
         return out
+
+    def _target_scene(self) -> mujoco.MjvScene:
+        """The small ``mjvScene`` of the target-only segmentation pass (made on first use)."""
+        if self._targets is None:
+            self._targets = mujoco.MjvScene(self.model, maxgeom=int(self._target_geom.sum()) + 8)
+            for f in (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR):
+                self._targets.flags[f] = 1
+        return self._targets
 
     def _in_view(self) -> np.ndarray:
         """Geoms whose bounding sphere meets the ego camera's view, as posed in ``data`` (what
@@ -333,8 +416,16 @@ class Simulator:
         eye = self.data.cam_xpos[cam]
         return spheres_in_view(self._geom_centre, self._geom_radius, eye, xmat, self.fov_tan)
 
-    def _draw(self, cam: engine.Camera, colour: bool, depth: bool, segmentation: bool) -> None:
-        """The GL passes of ``render`` (runs on dm_control's GL thread)."""
+    def _draw(
+        self,
+        cam: engine.Camera,
+        colour: bool,
+        depth: bool,
+        segmentation: bool,
+        region: _TargetRegion | None,
+    ) -> None:
+        """The GL passes of ``render`` (runs on dm_control's GL thread): the colour pass, then
+        either a segmentation pass of the whole scene or the target-only pass over `region`."""
         size = self.size
         rect, scn = mujoco.MjrRect(0, 0, size, size), cam.scene.ptr
         con = self.physics.contexts.mujoco.ptr
@@ -343,17 +434,24 @@ class Simulator:
             mujoco.mjr_render(rect, scn, con)
             depth_buffer = self._depth_buffer if depth else None
             mujoco.mjr_readPixels(self._rgb_buffer, depth_buffer, rect, con)
-        if segmentation:
-            flags = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
-            before = [scn.flags[f] for f in flags]
-            for f in flags:
-                scn.flags[f] = 1
-            try:
-                mujoco.mjr_render(rect, scn, con)
-                mujoco.mjr_readPixels(self._seg_buffer, None, rect, con)
-            finally:
-                for f, v in zip(flags, before, strict=True):
-                    scn.flags[f] = v
+        if region is not None:
+            sub = mujoco.MjrRect(*region.rect)
+            if region.depth is not None:  # the colour pass's depth, where the targets can be
+                mujoco.mjr_readPixels(None, region.depth, sub, con)
+            mujoco.mjr_render(rect, self._targets, con)
+            mujoco.mjr_readPixels(region.seg, region.target_depth, sub, con)
+        if not segmentation:
+            return
+        flags = (mujoco.mjtRndFlag.mjRND_SEGMENT, mujoco.mjtRndFlag.mjRND_IDCOLOR)
+        before = [scn.flags[f] for f in flags]
+        for f in flags:
+            scn.flags[f] = 1
+        try:
+            mujoco.mjr_render(rect, scn, con)
+            mujoco.mjr_readPixels(self._seg_buffer, None, rect, con)
+        finally:
+            for f, v in zip(flags, before, strict=True):
+                scn.flags[f] = v
 
     def render_map(self, pose: Pose | None = None, size: int = 512) -> np.ndarray:
         """Top-down orthographic view of the room with the agent marker at `pose`."""
@@ -393,6 +491,7 @@ class Simulator:
         for cam in self._cameras.values():
             cam._scene.free()
         self._cameras.clear()
+        self._targets = None
         if self.physics is not None:
             contexts = self.physics._contexts
             if contexts is not None:

@@ -91,3 +91,55 @@ def test_camera_frame_and_xmat():
     assert fwd @ up == pytest.approx(0.0)
     m = geometry.camera_xmat(0.0, 0.0).reshape(3, 3)
     np.testing.assert_allclose(m[:, 2], [-1, 0, 0], atol=1e-12)  # MuJoCo cameras look along -z
+
+
+def test_spheres_screen_rect_holds_every_projected_surface_point():
+    """The rectangle is conservative: points sampled on each sphere's surface, projected through
+    the pinhole (GL order: column from the left, row from the bottom), fall inside it."""
+    rng = np.random.default_rng(0)
+    size, tan_half = 64, 1.0
+    xmat = geometry.camera_xmat(30.0, 30.0).reshape(3, 3)
+    eye = np.array([1.0, 2.0, 1.5])
+    right, up, fwd = xmat[:, 0], xmat[:, 1], -xmat[:, 2]
+    checked = 0
+    for _ in range(200):
+        n = int(rng.integers(1, 4))
+        centres = eye + fwd * rng.uniform(0.5, 4.0, (n, 1))
+        centres += right * rng.uniform(-2, 2, (n, 1)) + up * rng.uniform(-2, 2, (n, 1))
+        radii = rng.uniform(0.02, 0.3, n)
+        rect = geometry.spheres_screen_rect(centres, radii, eye, xmat, tan_half, size)
+        dirs = rng.normal(size=(n, 500, 3))
+        pts = (
+            centres[:, None] + radii[:, None, None] * dirs / np.linalg.norm(dirs, axis=2)[..., None]
+        )
+        rel = pts.reshape(-1, 3) - eye
+        z = rel @ fwd
+        col = (rel @ right / (z * tan_half) + 1) / 2 * size
+        row = (rel @ up / (z * tan_half) + 1) / 2 * size
+        on_image = (col >= 0) & (col < size) & (row >= 0) & (row < size)
+        if rect is None:
+            assert not on_image.any()
+            continue
+        c0, r0, w, h = rect
+        assert c0 >= 0 and r0 >= 0 and c0 + w <= size and r0 + h <= size
+        assert ((col[on_image] >= c0) & (col[on_image] <= c0 + w)).all()
+        assert ((row[on_image] >= r0) & (row[on_image] <= r0 + h)).all()
+        checked += int(on_image.any())
+    assert checked > 100
+
+
+def test_spheres_screen_rect_edge_cases():
+    xmat = geometry.camera_xmat(0.0, 0.0).reshape(3, 3)  # looking along +x
+    eye = np.zeros(3)
+    empty = np.zeros((0, 3))
+    assert geometry.spheres_screen_rect(empty, np.zeros(0), eye, xmat, 1.0, 32) is None
+    # Reaching the eye's plane: any pixel may be covered.
+    near = np.array([[0.1, 0.0, 0.0]])
+    assert geometry.spheres_screen_rect(near, np.array([0.2]), eye, xmat, 1.0, 32) == (0, 0, 32, 32)
+    # Wholly left of the view (the camera's right is -y when looking along +x).
+    left = np.array([[1.0, 5.0, 0.0]])
+    assert geometry.spheres_screen_rect(left, np.array([0.1]), eye, xmat, 1.0, 32) is None
+    # Dead ahead and small: a few pixels about the centre.
+    ahead = np.array([[4.0, 0.0, 0.0]])
+    c0, r0, w, h = geometry.spheres_screen_rect(ahead, np.array([0.05]), eye, xmat, 1.0, 32)
+    assert c0 < 16 < c0 + w and r0 < 16 < r0 + h and w <= 6 and h <= 6

@@ -51,6 +51,37 @@ def test_one_pass_render_equals_dm_control_camera(name):
         sim.close()
 
 
+@pytest.mark.parametrize(("name", "size"), [("kitchen_01", 64), ("living_room_03", 128)])
+def test_target_only_segmentation_equals_a_full_segmentation_pass(name, size):
+    """Beside a colour pass, the instance map comes from a pass of the target geoms alone, read
+    over their screen rectangle, with occlusion from the colour pass's depth (full or read over
+    the rectangle): pixel for pixel the map of a segmentation pass of the whole scene."""
+    sim = Simulator(build(name), size=size)
+    try:
+        pts = NavMesh(sim).reachable_points()
+        rng = np.random.default_rng(5)
+        seen = partial = 0
+        for _ in range(40):
+            x, y = pts[rng.integers(len(pts))]
+            yaw, pitch = 45.0 * int(rng.integers(8)), 30.0 * int(rng.integers(-1, 3))
+            sim.set_pose(Pose(float(x), float(y), yaw, pitch))
+            full = sim.render(rgb=False, segmentation=True)["instance"]
+            with_rgb = sim.render(rgb=True, segmentation=True)["instance"]
+            with_depth = sim.render(rgb=True, depth=True, segmentation=True)["instance"]
+            np.testing.assert_array_equal(with_rgb, full)
+            np.testing.assert_array_equal(with_depth, full)
+            assert with_rgb.dtype == np.int32 and with_rgb.flags.c_contiguous
+            hit = full >= 0
+            seen += int(hit.any())
+            # A target the pass drew but something hides: the depth test removed it.
+            scn = sim._targets
+            drawn = {int(sim.geom_instance[g.objid]) for g in scn.geoms[: scn.ngeom]}
+            partial += int(len(drawn) > len(np.unique(with_rgb[with_rgb >= 0])))
+        assert seen > 5 and partial > 0, (seen, partial)
+    finally:
+        sim.close()
+
+
 def test_render_returns_fresh_arrays():
     """Each call returns new arrays (not views of the readback buffers)."""
     sim = Simulator(build("bathroom_07"), size=24)
