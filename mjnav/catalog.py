@@ -43,6 +43,12 @@ CATEGORY_INDEX: dict[str, int] = {c: i for i, c in enumerate(CATEGORIES)}
 #: Scene kinds, in the order used for scene names and reports.
 KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
 
+#: The kind of a multi-room house (``mjnav.layout.houses``): procedural only (``house_p42``),
+#: drawn by the ``"houses"`` stream; not one of the catalogue's ``KINDS``.
+HOUSE = "house"
+#: ``scenes=`` value of the stream of procedural houses (docs/spec.md, "Houses").
+HOUSES = "houses"
+
 #: Scenes of each kind, numbered 01..30, and the split each number range belongs to
 #: (docs/spec.md §2).
 SCENES_PER_KIND = 30
@@ -58,18 +64,19 @@ SPLIT_RANGES: dict[str, range] = {
 PROCEDURAL = "procedural"
 #: Seeds of procedural rooms: ``{kind}_p{seed}`` with 0 <= seed < 2**63.
 PROCEDURAL_SEEDS = 2**63
-_PROCEDURAL_NAME = re.compile(rf"^({'|'.join(KINDS)})_p(0|[1-9][0-9]{{0,18}})$")
+_PROCEDURAL_NAME = re.compile(rf"^({'|'.join((*KINDS, HOUSE))})_p(0|[1-9][0-9]{{0,18}})$")
 
 
 def procedural_name(kind: str, seed: int) -> str:
     """The name of procedural room ``seed`` of ``kind`` (``kitchen_p42``): a room planned from
-    this name as a catalogue room is from its own, so never one of the 120.
+    this name as a catalogue room is from its own, so never one of the 120. ``kind`` may also
+    be ``HOUSE`` (``house_p42``).
 
     Raises:
         ValueError: unknown kind, or a seed outside [0, 2**63).
     """
-    if kind not in KINDS:
-        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)}")
+    if kind not in KINDS and kind != HOUSE:
+        raise ValueError(f"unknown scene kind {kind!r}; valid kinds: {list(KINDS)} and {HOUSE!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < PROCEDURAL_SEEDS:
         raise ValueError(f"a procedural room's seed is an int in [0, 2**63), got {seed!r}")
     return f"{kind}_p{seed}"
@@ -98,17 +105,20 @@ def kind_of(name: str) -> str:
         raise ValueError(
             f"unknown scene {name!r}: valid scene names are '{{kind}}_{{NN}}' with kind in "
             f"{list(KINDS)} and NN in 01..{SCENES_PER_KIND} (e.g. 'kitchen_07'), or "
-            "'{kind}_p{seed}' for a procedural room, 0 <= seed < 2**63 (e.g. 'kitchen_p42')"
+            "'{kind}_p{seed}' for a procedural room, 0 <= seed < 2**63 (e.g. 'kitchen_p42'), "
+            "or 'house_p{seed}' for a procedural house"
         ) from None
 
 
 def stream_kinds(scenes: object) -> tuple[str, ...] | None:
     """The kinds of a procedural stream (``"procedural"``: all four, ``"procedural:bedroom"``:
-    one), or None when ``scenes`` names no stream.
+    one; ``"houses"``: houses), or None when ``scenes`` names no stream.
 
     Raises:
         ValueError: ``procedural:`` with an unknown kind.
     """
+    if scenes == HOUSES:
+        return (HOUSE,)
     if not isinstance(scenes, str) or not scenes.startswith(PROCEDURAL):
         return None
     if scenes == PROCEDURAL:
@@ -172,8 +182,8 @@ def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
             return tuple(scene_names())
         if stream_kinds(scenes) is not None:
             raise ValueError(
-                f"scenes {scenes!r} is a stream of procedural rooms, not a list of names: "
-                "ObjectNavConfig draws its rooms at reset"
+                f"scenes {scenes!r} is a stream of procedural rooms or houses, not a list of "
+                "names: ObjectNavConfig draws its rooms at reset"
             )
         if is_procedural(scenes):
             return (scenes,)
@@ -182,8 +192,9 @@ def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
         except ValueError as err:
             raise ValueError(
                 f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
-                "a scene name such as 'kitchen_01' or 'kitchen_p42' (procedural), a list of "
-                "scene names, or 'procedural' / 'procedural:KIND' for a stream of new rooms"
+                "a scene name such as 'kitchen_01', 'kitchen_p42' (procedural) or 'house_p42', a "
+                "list of scene names, or 'procedural' / 'procedural:KIND' for a stream of new "
+                "rooms, 'houses' for a stream of new houses"
             ) from err
         return (scenes,)
     out = tuple(scenes)
@@ -243,9 +254,17 @@ TARGETS_BY_KIND: dict[str, tuple[str, ...]] = {
     ),
     "bathroom": ("Sink", "LightSwitch", "GarbageCan"),
 }
+#: A house holds its rooms' targets: every category, in ``CATEGORIES`` order.
+TARGETS_BY_KIND[HOUSE] = CATEGORIES
 
 #: Minimum number of distinct target categories a scene of each kind holds.
-MIN_TARGETS: dict[str, int] = {"kitchen": 5, "living_room": 5, "bedroom": 5, "bathroom": 3}
+MIN_TARGETS: dict[str, int] = {
+    "kitchen": 5,
+    "living_room": 5,
+    "bedroom": 5,
+    "bathroom": 3,
+    HOUSE: 8,
+}
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -37,6 +37,7 @@ DEFAULT_MAX_STEPS: dict[str, int] = {
     "living_room": 200,
     "bedroom": 100,
     "bathroom": 100,
+    "house": 500,  # ProcTHOR's ObjectNav limit
 }
 
 

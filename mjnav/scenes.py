@@ -173,8 +173,11 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
     root.asset.add("material", name="ceiling", rgba=[*st.ceiling_rgb, 1.0], specular=0.0)
     root.asset.add("material", name="skirting", rgba=[0.35, 0.33, 0.3, 1.0])
     wb = root.worldbody
+    if layout.rooms:
+        _room_floors(root, layout)
     for i, rect in enumerate(_floor_rects(layout)):
-        _box(wb, f"floor_{i}", rect, -0.05, 0.0, material="floor", group=GROUP_STRUCTURE)
+        if not layout.rooms:
+            _box(wb, f"floor_{i}", rect, -0.05, 0.0, material="floor", group=GROUP_STRUCTURE)
         _box(
             wb,
             f"ceiling_{i}",
@@ -194,6 +197,16 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
     for i, (rect, skirt) in enumerate(zip(boxes, skirts, strict=True)):
         _box(wb, f"wall_{i}", rect, 0.0, WALL_HEIGHT, material="wall", group=GROUP_STRUCTURE)
         _box(wb, f"skirting_{i}", skirt, 0.0, 0.08, material="skirting", group=GROUP_STRUCTURE)
+    # A house's interior walls end at the doorways (no corner overlap); skirting on both faces.
+    inner = layout.interior
+    inner_boxes = wall_boxes(inner, WALL_THICKNESS).tolist()
+    faces = [*wall_boxes(inner, -0.015).tolist(), *wall_boxes(_mirrored(inner), -0.015).tolist()]
+    for i, rect in enumerate(inner_boxes):
+        _box(wb, f"inner_wall_{i}", rect, 0.0, WALL_HEIGHT, material="wall", group=GROUP_STRUCTURE)
+    for i, skirt in enumerate(faces):
+        _box(
+            wb, f"inner_skirting_{i}", skirt, 0.0, 0.08, material="skirting", group=GROUP_STRUCTURE
+        )
     # Lights: no shadows (docs/spec.md §1: shadows cost ~5x on a CPU).
     cx, cy = w / 2, d / 2
     wb.add(
@@ -206,7 +219,12 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
         specular=[0.05] * 3,
         castshadow=False,
     )
-    for i, (lx, ly) in enumerate(((w * 0.3, d * 0.3), (w * 0.7, d * 0.7))):
+    lamps = ((w * 0.3, d * 0.3), (w * 0.7, d * 0.7))
+    if layout.rooms:  # a house: over its first two rooms (each light costs every pixel)
+        lamps = tuple(
+            ((r[0] + r[2]) / 2, (r[1] + r[3]) / 2) for r in (x.rect for x in layout.rooms[:2])
+        )
+    for i, (lx, ly) in enumerate(lamps):
         if layout.inside(lx, ly):
             wb.add(
                 "light",
@@ -217,6 +235,49 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
                 attenuation=[1, 0.1, 0.02],
                 castshadow=False,
             )
+
+
+def _mirrored(walls) -> list:
+    """Interior wall pieces seen from their other face: the skirting strip on that side."""
+    t = WALL_THICKNESS
+    out = []
+    for (x0, y0), (x1, y1), (nx, ny) in walls:
+        out.append(((x0 - nx * t, y0 - ny * t), (x1 - nx * t, y1 - ny * t), (-nx, -ny)))
+    return out
+
+
+def _room_floors(root: mjcf.RootElement, layout: Layout) -> None:
+    """A house's floors: each room's cell in that room's own floor."""
+    for i, room in enumerate(layout.rooms):
+        st = room.style
+        root.asset.add(
+            "texture",
+            name=f"floor_tex_{i}",
+            type="2d",
+            builtin="checker",
+            width=64,
+            height=64,
+            rgb1=list(st.floor_rgb),
+            rgb2=list(st.floor_rgb2),
+        )
+        root.asset.add(
+            "material",
+            name=f"floor_{i}",
+            texture=f"floor_tex_{i}",
+            texrepeat=[st.floor_tiles] * 2,
+            texuniform=True,
+            specular=0.1,
+            shininess=0.1,
+        )
+        _box(
+            root.worldbody,
+            f"floor_{i}",
+            room.rect,
+            -0.05,
+            0.0,
+            material=f"floor_{i}",
+            group=GROUP_STRUCTURE,
+        )
 
 
 def _cameras(root: mjcf.RootElement, layout: Layout) -> None:

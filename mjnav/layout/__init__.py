@@ -6,7 +6,8 @@ derives collisions and visibility from the compiled geometry, so this package on
 good plan, not the ground truth.
 
 Modules: ``types`` (what a layout is), ``planner`` (placing prefabs), ``rooms`` (the recipe of
-each scene kind, and ``plan``), ``findability`` (the planner's visibility check).
+each scene kind, and ``plan``), ``houses`` (multi-room houses from the room recipes),
+``findability`` (the planner's visibility check).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ from mjnav.layout.types import (
     Layout,
     Placement,
     Rect,
+    Room,
     Style,
     targets_present,
 )
@@ -31,6 +33,7 @@ __all__ = [
     "Layout",
     "Placement",
     "Rect",
+    "Room",
     "Style",
     "plan",
     "problems",

@@ -17,8 +17,7 @@ from mjnav.rules import EYE_HEIGHT, STEP
 def _boxes(layout: Layout) -> np.ndarray:
     """(N, 6) boxes x0, y0, z0, x1, y1, z1 of walls and of everything standing on the floor
     (up to its surface, where it has one)."""
-    out = [(x0, y0, 0.0, x1, y1, WALL_HEIGHT) for x0, y0, x1, y1 in
-           geometry.wall_boxes(layout.walls(), WALL_THICKNESS).tolist()]  # fmt: skip
+    out = [(x0, y0, 0.0, x1, y1, WALL_HEIGHT) for x0, y0, x1, y1 in _wall_rects(layout)]
     for p in layout.placements:
         if p.pos[2] == 0.0:
             x0, y0, x1, y1 = p.footprint()
@@ -27,6 +26,12 @@ def _boxes(layout: Layout) -> np.ndarray:
             top = p.pos[2] + (pre.surface if pre.surface is not None else pre.height) * p.scale
             out.append((x0, y0, 0.0, x1, y1, top))
     return np.array(out, dtype=float)
+
+
+def _wall_rects(layout: Layout) -> list[list[float]]:
+    """Floor boxes of the outer walls (no corner overlap) and of a house's interior pieces."""
+    walls = [*layout.walls(), *layout.interior]
+    return geometry.wall_boxes(walls, WALL_THICKNESS).tolist()
 
 
 def unfindable(layout: Layout, *, reach: float = 1.3, clearance: float = 0.26) -> list[str]:
@@ -50,7 +55,7 @@ def unfindable(layout: Layout, *, reach: float = 1.3, clearance: float = 0.26) -
     comp_pts = np.array(best, dtype=float) * STEP
     eyes = np.concatenate([comp_pts, np.full((len(comp_pts), 1), EYE_HEIGHT)], axis=1)
     floor_idx = {p.name: i for i, p in enumerate(q for q in layout.placements if q.pos[2] == 0.0)}
-    n_walls = len(layout.walls())
+    n_walls = len(layout.walls()) + len(layout.interior)
     bad = []
     for p in layout.placements:
         if not p.category:

@@ -27,14 +27,25 @@ from mjnav.layout.types import (
 class Planner:
     """Greedy, seeded placement with footprints, front clearances and reserved zones."""
 
-    def __init__(self, name: str, kind: str, rng: np.random.Generator):
+    def __init__(
+        self,
+        name: str,
+        kind: str,
+        rng: np.random.Generator,
+        *,
+        size: tuple[float, float] | None = None,
+    ):
+        """Args: `size`, a given rectangle (a house's room: no L-cut), else drawn from `rng`."""
         self.name, self.kind, self.rng = name, kind, rng
-        lo, hi = ROOM_SIZES[kind]
-        w = round(round(float(rng.uniform(lo, hi)) / 0.05) * 0.05, 2)
-        d = round(round(float(rng.uniform(lo, hi)) / 0.05) * 0.05, 2)
-        self.size = (w, d)
         self.cut: Rect | None = None
-        if kind != "bathroom" and min(w, d) >= 4.5 and rng.random() < 0.35:
+        if size is not None:
+            w, d = size
+        else:
+            lo, hi = ROOM_SIZES[kind]
+            w = round(round(float(rng.uniform(lo, hi)) / 0.05) * 0.05, 2)
+            d = round(round(float(rng.uniform(lo, hi)) / 0.05) * 0.05, 2)
+        self.size = (w, d)
+        if size is None and kind != "bathroom" and min(w, d) >= 4.5 and rng.random() < 0.35:
             cw = round(round(float(rng.uniform(0.3, 0.42)) * w / 0.05) * 0.05, 2)
             cd = round(round(float(rng.uniform(0.3, 0.42)) * d / 0.05) * 0.05, 2)
             xs = (0.0, cw) if rng.random() < 0.5 else (round(w - cw, 2), w)

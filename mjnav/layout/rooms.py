@@ -7,8 +7,9 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from mjnav.catalog import MIN_TARGETS, PREFABS, TARGETS_BY_KIND, kind_of, scene_seed
+from mjnav.catalog import HOUSE, MIN_TARGETS, PREFABS, TARGETS_BY_KIND, kind_of, scene_seed
 from mjnav.layout.findability import unfindable
+from mjnav.layout.houses import house_problems, plan_house
 from mjnav.layout.planner import Planner
 from mjnav.layout.types import Layout, Placement, grow, rot, targets_present
 
@@ -293,13 +294,20 @@ _KIND_PLANS = {
 }
 
 
+def furnish(pl: Planner) -> Layout:
+    """Run the recipe of the planner's kind: the target categories it will hold drawn from its
+    generator, then every placement."""
+    want = _optional(pl.rng, pl.kind)
+    _KIND_PLANS[pl.kind](pl, want)
+    return pl.build()
+
+
 def _plan_once(name: str, attempt: int) -> Layout:
     kind = kind_of(name)
+    if kind == HOUSE:
+        return plan_house(name, attempt, furnish)
     rng = np.random.default_rng(scene_seed(name, attempt))
-    pl = Planner(name, kind, rng)
-    want = _optional(rng, kind)
-    _KIND_PLANS[kind](pl, want)
-    return pl.build()
+    return furnish(Planner(name, kind, rng))
 
 
 def problems(layout: Layout) -> list[str]:
@@ -307,6 +315,8 @@ def problems(layout: Layout) -> list[str]:
     check deems unfindable (``unfindable``), or fewer target categories than its kind needs
     (``MIN_TARGETS``: 5, 3 in bathrooms)."""
     out = [f"{name} unfindable" for name in unfindable(layout)]
+    if layout.kind == HOUSE:
+        out += house_problems(layout)
     present = targets_present(layout)
     if len(present) < MIN_TARGETS[layout.kind]:
         out.append(f"{len(present)} target categories, fewer than {MIN_TARGETS[layout.kind]}")

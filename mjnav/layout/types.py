@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from mjnav import geometry
 from mjnav.catalog import PREFABS, TARGETS_BY_KIND
 from mjnav.geometry import Wall
 
@@ -87,8 +88,21 @@ WALLS = [
 
 
 @dataclass(frozen=True, kw_only=True)
+class Room:
+    """One room of a house: its kind, its cell (on the lines between rooms) and its look."""
+
+    kind: str
+    rect: Rect
+    style: Style
+
+
+@dataclass(frozen=True, kw_only=True)
 class Layout:
-    """A planned room: outline, walls, look and every placement."""
+    """A planned room or house: outline, walls, look and every placement.
+
+    A house (``kind == "house"``, ``mjnav.layout.houses``) also lists its rooms, the pieces of
+    its interior walls and its doorways; a room leaves them empty.
+    """
 
     name: str
     kind: str
@@ -99,10 +113,24 @@ class Layout:
     placements: tuple[Placement, ...] = field(default_factory=tuple)
     #: Flat rugs: (rectangle, rgb); drawn on the floor, blocking nothing.
     rugs: tuple[tuple[Rect, tuple[float, float, float]], ...] = ()
+    #: A house's rooms, in floor-plan order (empty for a room).
+    rooms: tuple[Room, ...] = ()
+    #: A house's interior wall pieces (segments whose ``wall_boxes`` are centred on the line
+    #: between two rooms, already cut at the doorways).
+    interior: tuple[Wall, ...] = ()
+    #: A house's doorways as floor rectangles through the interior walls.
+    doorways: tuple[Rect, ...] = ()
 
     def walls(self) -> list[Wall]:
-        """Wall segments as (start, end, inward unit normal), counter-clockwise."""
+        """Outer wall segments as (start, end, inward unit normal), counter-clockwise."""
         return room_walls(self.size, self.cut)
+
+    def wall_boxes(self) -> list[Rect]:
+        """Floor boxes of every wall: the outer ones (overlapping at the corners) and a house's
+        interior pieces (ending at the doorways)."""
+        outer = geometry.wall_boxes(self.walls(), WALL_THICKNESS, overlap=WALL_THICKNESS)
+        inner = geometry.wall_boxes(self.interior, WALL_THICKNESS)
+        return [*map(tuple, outer.tolist()), *map(tuple, inner.tolist())]
 
     def inside(self, x: float, y: float) -> bool:
         """Whether a floor point lies inside the room outline."""

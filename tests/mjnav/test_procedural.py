@@ -43,7 +43,7 @@ def test_names_and_streams():
     with pytest.raises(ValueError, match="'kitchen_p42'"):
         kind_of("kitchen_p01")
     assert catalog.resolve_scenes(["kitchen_p3", "bathroom_02"]) == ("kitchen_p3", "bathroom_02")
-    with pytest.raises(ValueError, match="is a stream of procedural rooms"):
+    with pytest.raises(ValueError, match="is a stream of procedural rooms or houses"):
         catalog.resolve_scenes("procedural")
 
 
