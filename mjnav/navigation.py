@@ -324,12 +324,29 @@ class NavMesh:
         """
         heur, _ = self.fields(category)
         slack = 2 * self.res
+        # Both depend on the position only, which the search meets at up to 8 headings: memoised
+        # per search by the position's offsets from the start's origin (exact, and a house path
+        # expands thousands of states).
+        h_memo: dict[tuple[int, int, int, int], int] = {}
+        near_memo: dict[tuple[int, int, int, int], bool] = {}
 
         def h(lp: LatticePose) -> int:
-            g = float(heur[self._cell(lp.x, lp.y)])
-            if not math.isfinite(g):
-                return 10**6
-            return max(0, math.ceil((g - slack) / STEP - 1e-9))
+            key = lp.offsets()
+            got = h_memo.get(key)
+            if got is None:
+                g = float(heur[self._cell(lp.x, lp.y)])
+                got = (
+                    10**6 if not math.isfinite(g) else max(0, math.ceil((g - slack) / STEP - 1e-9))
+                )
+                h_memo[key] = got
+            return got
+
+        def near(lp: LatticePose) -> bool:
+            key = lp.offsets()
+            got = near_memo.get(key)
+            if got is None:
+                got = near_memo[key] = self.near_target(lp.x, lp.y, category)
+            return got
 
         pitch_order = sorted(PITCH_LEVELS, key=lambda p: abs(p - start.pitch))
         root = start
@@ -349,7 +366,7 @@ class NavMesh:
             expanded += 1
             if expanded > max_expansions:
                 return None
-            if self.near_target(lp.x, lp.y, category):
+            if near(lp):
                 for pitch in pitch_order:
                     probe = lp.with_pitch(pitch)
                     if self.visible(probe, category):

@@ -94,8 +94,17 @@ def room_geometry(world: Any, target: int) -> RoomGeometry:
     inst = sim.geom_instance
     furniture = (group == GROUP_OBJECTS) & (inst < 0)
     objects = (group == GROUP_OBJECTS) & (inst >= 0)
-    # The floor is a checker texture on a white material: use the room's floor colour instead.
-    floor_rgb = (np.asarray(world.scene.layout.style.floor_rgb) * 255).round().astype(np.uint8)
+    # The floor is a checker texture on a white material: use the room's floor colour instead
+    # (a house's floor_{i} is room i's own).
+    layout = world.scene.layout
+    rooms = {f"floor_{i}": r.style.floor_rgb for i, r in enumerate(layout.rooms)}
+    floor_rgb = np.array(
+        [rooms.get(n, layout.style.floor_rgb) for n, f in zip(names, floor, strict=True) if f]
+    )
+    floor_rgba = np.concatenate(
+        [(floor_rgb * 255).round().astype(np.uint8), np.full((len(floor_rgb), 1), 255, np.uint8)],
+        axis=1,
+    )
     # One box per target instance: the union of its geoms' boxes.
     n_inst = len(sim.instance_names)
     inst_box = np.zeros((n_inst, 6))
@@ -107,9 +116,7 @@ def room_geometry(world: Any, target: int) -> RoomGeometry:
     names_t = tuple(n for n, t in zip(sim.instance_names, is_target, strict=True) if t)
     others = ~is_target
     return RoomGeometry(
-        floor=_boxes(
-            aabb[floor], colors=np.tile([*floor_rgb, 255], (int(floor.sum()), 1)), fill_mode="solid"
-        ),
+        floor=_boxes(aabb[floor], colors=floor_rgba, fill_mode="solid"),
         walls=_boxes(
             aabb[structure], colors=rgba[structure], fill_mode="majorwireframe", radii=0.01
         ),
