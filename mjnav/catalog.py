@@ -48,6 +48,11 @@ KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
 HOUSE = "house"
 #: ``scenes=`` value of the stream of procedural houses (docs/spec.md, "Houses").
 HOUSES = "houses"
+#: The fixed house sets (``scenes="houses:val"``, ``"houses:test"``): ``house_p{seed}`` for the
+#: seeds of each range. The stream draws its houses from ``HOUSE_STREAM_SEEDS`` only, so it never
+#: meets a fixed house (as the room stream never meets a catalogue room).
+HOUSE_SETS: dict[str, range] = {"val": range(0, 200), "test": range(200, 400)}
+HOUSE_STREAM_SEEDS = range(1000, 2**63)
 
 #: Scenes of each kind, numbered 01..30, and the split each number range belongs to
 #: (docs/spec.md §2).
@@ -169,13 +174,28 @@ def split_of(name: str) -> str:
     return next(s for s, r in SPLIT_RANGES.items() if index in r)
 
 
-def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
-    """Turn a split name, "all", one scene name or a list of names into a tuple of scene names.
+def house_names(split: str) -> list[str]:
+    """The names of a fixed house set (``"val"``: ``house_p0`` .. ``house_p199``, ``"test"``:
+    ``house_p200`` .. ``house_p399``).
 
     Raises:
-        ValueError: for an unknown split or scene name, or an empty list.
+        ValueError: for another split.
+    """
+    if split not in HOUSE_SETS:
+        raise ValueError(f"unknown house set {split!r}; valid: {sorted(HOUSE_SETS)}")
+    return [procedural_name(HOUSE, s) for s in HOUSE_SETS[split]]
+
+
+def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
+    """Turn a split name, "all", one scene name, a house set (``"houses:val"``) or a list of
+    names into a tuple of scene names.
+
+    Raises:
+        ValueError: for an unknown split, house set or scene name, or an empty list.
     """
     if isinstance(scenes, str):
+        if scenes.startswith(HOUSES + ":"):
+            return tuple(house_names(scenes.partition(":")[2]))
         if scenes in SPLIT_RANGES:
             return tuple(scene_names(scenes))
         if scenes == "all":
@@ -193,8 +213,9 @@ def resolve_scenes(scenes: str | Sequence[str]) -> tuple[str, ...]:
             raise ValueError(
                 f"unknown scenes {scenes!r}: give a split ({', '.join(SPLIT_RANGES)}, or 'all'), "
                 "a scene name such as 'kitchen_01', 'kitchen_p42' (procedural) or 'house_p42', a "
-                "list of scene names, or 'procedural' / 'procedural:KIND' for a stream of new "
-                "rooms, 'houses' for a stream of new houses"
+                "list of scene names, 'houses:val' or 'houses:test' (the fixed house sets), or "
+                "'procedural' / 'procedural:KIND' for a stream of new rooms, 'houses' for a "
+                "stream of new houses"
             ) from err
         return (scenes,)
     out = tuple(scenes)

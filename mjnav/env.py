@@ -13,6 +13,8 @@ from mjnav._cache import LRU
 from mjnav.catalog import (
     CATEGORIES,
     CATEGORY_INDEX,
+    HOUSE,
+    HOUSE_STREAM_SEEDS,
     PROCEDURAL_SEEDS,
     is_procedural,
     kind_of,
@@ -177,7 +179,11 @@ class ObjectNavEnv(gym.Env):
             return self._get_world(self._room)
         for _ in range(MAX_ROOM_DRAWS):
             kind = kinds[int(rng.integers(len(kinds)))]
-            name = procedural_name(kind, int(rng.integers(PROCEDURAL_SEEDS)))
+            if kind == HOUSE:  # never one of the fixed house sets
+                seed = rng.integers(HOUSE_STREAM_SEEDS.start, HOUSE_STREAM_SEEDS.stop)
+            else:
+                seed = rng.integers(PROCEDURAL_SEEDS)
+            name = procedural_name(kind, int(seed))
             try:
                 world = self._get_world(name)
             except InvalidRoomError:

@@ -6,7 +6,15 @@ import gymnasium as gym
 import pytest
 
 from mjnav import ENV_ID
-from mjnav.catalog import HOUSE, MIN_TARGETS, kind_of, procedural_name, resolve_scenes, stream_kinds
+from mjnav.catalog import (
+    HOUSE,
+    HOUSE_STREAM_SEEDS,
+    MIN_TARGETS,
+    kind_of,
+    procedural_name,
+    resolve_scenes,
+    stream_kinds,
+)
 from mjnav.episodes.oracle import ShortestPathAgent
 from mjnav.layout import plan, problems, targets_present
 from mjnav.layout.houses import DOORWAY_WIDTH, HOUSE_ROOMS, house_problems
@@ -24,6 +32,25 @@ def test_house_names_and_stream():
     with pytest.raises(ValueError, match="house_p"):
         kind_of("house_42")
     assert DEFAULT_MAX_STEPS[HOUSE] == 500
+    val, test = resolve_scenes("houses:val"), resolve_scenes("houses:test")
+    assert len(val) == len(test) == 200 and not set(val) & set(test)
+    assert val[0] == "house_p0" and test[0] == "house_p200"
+    with pytest.raises(ValueError, match="valid"):
+        resolve_scenes("houses:train")
+
+
+def test_the_stream_never_draws_a_fixed_house():
+    """The stream's seeds start above the fixed sets' (as the room stream's names never meet
+    the catalogue's)."""
+    env = gym.make(ENV_ID, scenes="houses", render_size=16, observations=("target",))
+    try:
+        fixed = set(resolve_scenes("houses:val")) | set(resolve_scenes("houses:test"))
+        for seed in range(3):
+            _, info = env.reset(seed=seed)
+            assert info["scene"] not in fixed
+            assert int(info["scene"].rpartition("_p")[2]) >= HOUSE_STREAM_SEEDS.start
+    finally:
+        env.close()
 
 
 @pytest.mark.parametrize("seed", SEEDS)
