@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,7 +19,7 @@ from mjnav import rules
 from mjnav._cache import LRU
 from mjnav._dm import mjcf
 from mjnav.catalog import is_procedural
-from mjnav.geometry import wall_boxes
+from mjnav.geometry import Wall, wall_boxes
 from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
 from mjnav.rules import AGENT_RADIUS, EYE_HEIGHT
 
@@ -237,7 +238,7 @@ def _structure(root: mjcf.RootElement, layout: Layout) -> None:
             )
 
 
-def _mirrored(walls) -> list:
+def _mirrored(walls: Sequence[Wall]) -> list[Wall]:
     """Interior wall pieces seen from their other face: the skirting strip on that side."""
     t = WALL_THICKNESS
     out = []

@@ -77,7 +77,7 @@ class _TargetRegion:
 
     __slots__ = ("depth", "rect", "seg", "target_depth")
 
-    def __init__(self, rect: tuple[int, int, int, int], *, own_depth: bool):
+    def __init__(self, rect: tuple[int, int, int, int], *, own_depth: bool) -> None:
         self.rect = rect
         _, _, w, h = rect
         self.seg = np.empty((h, w, 3), dtype=np.uint8)
@@ -312,14 +312,15 @@ class Simulator:
         """Egocentric frames at the current pose: any of rgb (H, W, 3) uint8, depth (H, W)
         float32 metres, and ``instance`` (H, W) int32 target-instance ids (-1 elsewhere).
 
-        One scene update and at most two GL passes per call: rgb and depth come from the same
-        colour pass (dm_control's ``Camera.render`` would draw once per image). The instance map
-        needs a segmentation pass. Beside a colour pass, that pass draws only the target geoms
-        in view (a second, small scene), is read back only over the rectangle that their
-        bounding spheres cover, and a target pixel counts where it is no farther than the colour
-        pass's depth there: the map a segmentation pass of the whole scene gives (tested frame
-        by frame), at a fraction of its cost (docs/performance.md, "Detections without a second
-        full pass"). With no colour pass, it is one segmentation pass of the whole scene.
+        At most two GL passes per call: rgb and depth come from the same colour pass
+        (dm_control's ``Camera.render`` would draw once per image). The instance map needs a
+        segmentation pass. Beside a colour pass, that pass draws only the target geoms in view
+        (a second, small scene: a second scene update), is read back only over the rectangle
+        that their bounding spheres cover, and a target pixel counts where it is no farther
+        than the colour pass's depth there: the map a segmentation pass of the whole scene
+        gives (tested frame by frame), at a fraction of its cost (docs/performance.md,
+        "Detections without a second full pass"). With no colour pass, it is one segmentation
+        pass of the whole scene.
         """
         size = self.size
         cam = self._camera("ego", size)
@@ -335,6 +336,9 @@ class Simulator:
             groups[~drawn] = GROUP_CULLED
             cam.update(scene_option=self._ego_option)
             if targets_only:
+                # Transparent geoms write no depth in the colour pass (MuJoCo), so a transparent
+                # non-target could not hide a target here as it does in a full segmentation
+                # pass; the scenes' only one (the CoffeeMachine's glass) is part of a target.
                 drawn = drawn & self._target_geom
                 groups[~drawn] = GROUP_CULLED
                 mujoco.mjv_updateScene(
@@ -379,7 +383,7 @@ class Simulator:
             return out
         if not targets_only:
             table = segid_table(cam.scene.ptr, np.flatnonzero(drawn), self.geom_instance)
-            out["instance"] = _decode_segments(table, self._seg_buffer)[::-1]
+            out["instance"] = np.ascontiguousarray(_decode_segments(table, self._seg_buffer)[::-1])
             return out
         instance = np.full((size, size), -1, dtype=np.int32)
         if region is not None:

@@ -34,6 +34,21 @@ def _wall_rects(layout: Layout) -> list[list[float]]:
     return geometry.wall_boxes(walls, WALL_THICKNESS).tolist()
 
 
+def free_region(
+    layout: Layout, *, clearance: float = 0.26, boxes: np.ndarray | None = None
+) -> np.ndarray:
+    """The largest 4-connected region of free lattice points (N, 2), in metres: points inside the
+    outline with `clearance` to every wall and floor footprint (``unfindable``'s boxes)."""
+    boxes = _boxes(layout) if boxes is None else boxes
+    pts = geometry.lattice_points(*layout.size, STEP)
+    free = (geometry.clearance(pts, boxes[:, [0, 1, 3, 4]]) >= clearance) & np.array(
+        [layout.inside(x, y) for x, y in pts]
+    )
+    keys = {(round(x / STEP), round(y / STEP)) for (x, y), f in zip(pts, free, strict=True) if f}
+    best = geometry.largest_component(keys)
+    return np.array(best, dtype=float).reshape(-1, 2) * STEP
+
+
 def unfindable(layout: Layout, *, reach: float = 1.3, clearance: float = 0.26) -> list[str]:
     """Target instances the agent probably cannot see from within reach: footprint boxes, the
     eye at 1.5 m, lines of sight from the largest connected region of free lattice points.
@@ -44,15 +59,9 @@ def unfindable(layout: Layout, *, reach: float = 1.3, clearance: float = 0.26) -
         clearance: Free radius a lattice point needs (a little more than the agent's disc).
     """
     boxes = _boxes(layout)
-    pts = geometry.lattice_points(*layout.size, STEP)
-    free = (geometry.clearance(pts, boxes[:, [0, 1, 3, 4]]) >= clearance) & np.array(
-        [layout.inside(x, y) for x, y in pts]
-    )
-    keys = {(round(x / STEP), round(y / STEP)) for (x, y), f in zip(pts, free, strict=True) if f}
-    best = geometry.largest_component(keys)
-    if not best:
+    comp_pts = free_region(layout, clearance=clearance, boxes=boxes)
+    if not len(comp_pts):
         return [p.name for p in layout.placements if p.category]
-    comp_pts = np.array(best, dtype=float) * STEP
     eyes = np.concatenate([comp_pts, np.full((len(comp_pts), 1), EYE_HEIGHT)], axis=1)
     floor_idx = {p.name: i for i, p in enumerate(q for q in layout.placements if q.pos[2] == 0.0)}
     n_walls = len(layout.walls()) + len(layout.interior)

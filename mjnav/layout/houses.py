@@ -10,8 +10,10 @@ floor in front of its doorways kept free, and moved into place.
 
 Doorways are ``DOORWAY_WIDTH`` wide and centred on the 0.25 m lattice, so the lattice runs
 straight through them; interior walls are ``WALL_THICKNESS`` thick, centred on the line between
-two rooms. The house's checks are a room's: every target instance findable from one connected
-region of the lattice, and at least ``MIN_TARGETS["house"]`` target categories.
+two rooms. The house's checks are a room's (every target instance findable from one connected
+region of the lattice, at least ``MIN_TARGETS["house"]`` target categories) and
+``house_problems``: doorways that join all the rooms, and that connected region reaching into
+every room.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 
 from mjnav.catalog import HOUSE, scene_seed
 from mjnav.geometry import Wall
+from mjnav.layout.findability import free_region
 from mjnav.layout.planner import Planner
 from mjnav.layout.types import ROOM_SIZES, WALL_THICKNESS, Layout, Rect, Room
 from mjnav.rules import STEP
@@ -178,13 +181,14 @@ def plan_house(name: str, attempt: int, furnish: Callable[[Planner], Layout]) ->
             if k not in (d_a, d_b):
                 continue
             lo, hi = c - DOORWAY_WIDTH / 2 - 0.15, c + DOORWAY_WIDTH / 2 + 0.15
+            clear = DOORWAY_CLEAR + half  # from the wall's line: DOORWAY_CLEAR from its face
             if along_x:  # a doorway in a wall along x, at y = line
                 near = line - ry0
-                zone = (lo - rx0, near - DOORWAY_CLEAR, hi - rx0, near + DOORWAY_CLEAR)
+                zone = (lo - rx0, near - clear, hi - rx0, near + clear)
             else:
                 near = line - rx0
-                zone = (near - DOORWAY_CLEAR, lo - ry0, near + DOORWAY_CLEAR, hi - ry0)
-            pl.keepout.append(zone)
+                zone = (near - clear, lo - ry0, near + clear, hi - ry0)
+            pl.hard_keepout.append(zone)
         room = furnish(pl)
         for p in room.placements:
             base = p.name.rsplit("_", 1)[0]
@@ -224,7 +228,9 @@ def _doorway_rect(line: float, centre: float, along_x: bool) -> Rect:
 
 def house_problems(layout: Layout) -> list[str]:
     """What a house needs beyond a room's checks: doorways that join all its rooms (a doorway
-    joins the two rooms whose cells meet at its centre)."""
+    joins the two rooms whose cells meet at its centre), and the planner's connected region of
+    free lattice points (``findability.free_region``) reaching into every room's cell, so that
+    no furniture closes a doorway off."""
     n = len(layout.rooms)
     parent = list(range(n))
 
@@ -234,15 +240,28 @@ def house_problems(layout: Layout) -> list[str]:
             i = parent[i]
         return i
 
+    eps = 1e-6
     for x0, y0, x1, y1 in layout.doorways:
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
         joined = [
             i
             for i, r in enumerate(layout.rooms)
-            if r.rect[0] - 1e-6 <= cx <= r.rect[2] + 1e-6
-            and r.rect[1] - 1e-6 <= cy <= r.rect[3] + 1e-6
+            if r.rect[0] - eps <= cx <= r.rect[2] + eps and r.rect[1] - eps <= cy <= r.rect[3] + eps
         ]
         for i in joined[1:]:
             parent[root(i)] = root(joined[0])
     groups = len({root(i) for i in range(n)})
-    return [] if groups == 1 else [f"the doorways join {n} rooms into {groups} parts"]
+    if groups != 1:
+        return [f"the doorways join {n} rooms into {groups} parts"]
+    region = free_region(layout)
+    cut_off = [
+        f"{r.kind} {i}"
+        for i, r in enumerate(layout.rooms)
+        if not (
+            (region[:, 0] > r.rect[0])
+            & (region[:, 0] < r.rect[2])
+            & (region[:, 1] > r.rect[1])
+            & (region[:, 1] < r.rect[3])
+        ).any()
+    ]
+    return [f"no free way into {', '.join(cut_off)}"] if cut_off else []

@@ -55,6 +55,8 @@ class Planner:
         self.placements: list[Placement] = []
         self.blocked: list[Rect] = []  # floor footprints of things that stand on the floor
         self.keepout: list[Rect] = []  # zones that must stay free (door swings, fronts)
+        #: Zones nothing may cover, whatever a recipe's ``ignore_keepout`` (a house's doorways).
+        self.hard_keepout: list[Rect] = []
         self.surfaces: list[tuple[Placement, list[Rect]]] = []  # host, occupied spots on top
         self.counts: dict[str, int] = {}
         self.rugs: list[tuple[Rect, tuple[float, float, float]]] = []
@@ -118,6 +120,8 @@ class Planner:
         if not inside_room(self.size, self.cut, fp):
             return False
         if any(overlap(fp, b) for b in self.blocked):
+            return False
+        if any(overlap(fp, k) for k in self.hard_keepout):
             return False
         if not ignore_keepout and any(overlap(fp, k) for k in self.keepout):
             return False

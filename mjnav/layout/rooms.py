@@ -312,8 +312,9 @@ def _plan_once(name: str, attempt: int) -> Layout:
 
 def problems(layout: Layout) -> list[str]:
     """Why a candidate layout is no room (empty: it is one): a target instance the planning
-    check deems unfindable (``unfindable``), or fewer target categories than its kind needs
-    (``MIN_TARGETS``: 5, 3 in bathrooms)."""
+    check deems unfindable (``unfindable``), fewer target categories than its kind needs
+    (``MIN_TARGETS``: 5, 3 in bathrooms, 8 in houses), and for a house ``house_problems``
+    (rooms its doorways or its furniture cut off)."""
     out = [f"{name} unfindable" for name in unfindable(layout)]
     if layout.kind == HOUSE:
         out += house_problems(layout)

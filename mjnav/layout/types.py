@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from mjnav import geometry
 from mjnav.catalog import PREFABS, TARGETS_BY_KIND
 from mjnav.geometry import Wall
 
@@ -124,13 +123,6 @@ class Layout:
     def walls(self) -> list[Wall]:
         """Outer wall segments as (start, end, inward unit normal), counter-clockwise."""
         return room_walls(self.size, self.cut)
-
-    def wall_boxes(self) -> list[Rect]:
-        """Floor boxes of every wall: the outer ones (overlapping at the corners) and a house's
-        interior pieces (ending at the doorways)."""
-        outer = geometry.wall_boxes(self.walls(), WALL_THICKNESS, overlap=WALL_THICKNESS)
-        inner = geometry.wall_boxes(self.interior, WALL_THICKNESS)
-        return [*map(tuple, outer.tolist()), *map(tuple, inner.tolist())]
 
     def inside(self, x: float, y: float) -> bool:
         """Whether a floor point lies inside the room outline."""

@@ -51,7 +51,9 @@ def test_one_pass_render_equals_dm_control_camera(name):
         sim.close()
 
 
-@pytest.mark.parametrize(("name", "size"), [("kitchen_01", 64), ("living_room_03", 128)])
+@pytest.mark.parametrize(
+    ("name", "size"), [("kitchen_01", 64), ("living_room_03", 128), ("house_p4", 64)]
+)
 def test_target_only_segmentation_equals_a_full_segmentation_pass(name, size):
     """Beside a colour pass, the instance map comes from a pass of the target geoms alone, read
     over their screen rectangle, with occlusion from the colour pass's depth (full or read over
@@ -70,7 +72,8 @@ def test_target_only_segmentation_equals_a_full_segmentation_pass(name, size):
             with_depth = sim.render(rgb=True, depth=True, segmentation=True)["instance"]
             np.testing.assert_array_equal(with_rgb, full)
             np.testing.assert_array_equal(with_depth, full)
-            assert with_rgb.dtype == np.int32 and with_rgb.flags.c_contiguous
+            for got in (full, with_rgb, with_depth):
+                assert got.dtype == np.int32 and got.flags.c_contiguous
             hit = full >= 0
             seen += int(hit.any())
             # A target the pass drew but something hides: the depth test removed it.
