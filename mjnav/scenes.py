@@ -20,7 +20,15 @@ from mjnav._cache import LRU
 from mjnav._dm import mjcf
 from mjnav.catalog import is_procedural
 from mjnav.geometry import Wall, wall_boxes
-from mjnav.layout import WALL_HEIGHT, WALL_THICKNESS, Layout, Placement, plan, targets_present
+from mjnav.layout import (
+    WALL_HEIGHT,
+    WALL_THICKNESS,
+    Layout,
+    Placement,
+    Style,
+    plan,
+    targets_present,
+)
 from mjnav.rules import AGENT_RADIUS, EYE_HEIGHT
 
 #: Geom groups: what each camera shows (ego: 0-2, map: 0, 1, 3) and what rays hit (0, 1).
@@ -151,25 +159,8 @@ def _box(body, name: str, rect, z0: float, z1: float, **kw) -> None:
 def _structure(root: mjcf.RootElement, layout: Layout) -> None:
     st = layout.style
     w, d = layout.size
-    root.asset.add(
-        "texture",
-        name="floor_tex",
-        type="2d",
-        builtin="checker",
-        width=64,
-        height=64,
-        rgb1=list(st.floor_rgb),
-        rgb2=list(st.floor_rgb2),
-    )
-    root.asset.add(
-        "material",
-        name="floor",
-        texture="floor_tex",
-        texrepeat=[st.floor_tiles] * 2,
-        texuniform=True,
-        specular=0.1,
-        shininess=0.1,
-    )
+    if not layout.rooms:  # a house's floors are its rooms' (``_room_floors``)
+        _floor_material(root, st, "floor_tex", "floor")
     root.asset.add("material", name="wall", rgba=[*st.wall_rgb, 1.0], specular=0.05)
     root.asset.add("material", name="ceiling", rgba=[*st.ceiling_rgb, 1.0], specular=0.0)
     root.asset.add("material", name="skirting", rgba=[0.35, 0.33, 0.3, 1.0])
@@ -247,29 +238,33 @@ def _mirrored(walls: Sequence[Wall]) -> list[Wall]:
     return out
 
 
+def _floor_material(root: mjcf.RootElement, st: Style, texture: str, material: str) -> None:
+    """The checker texture and material of a floor in style `st`."""
+    root.asset.add(
+        "texture",
+        name=texture,
+        type="2d",
+        builtin="checker",
+        width=64,
+        height=64,
+        rgb1=list(st.floor_rgb),
+        rgb2=list(st.floor_rgb2),
+    )
+    root.asset.add(
+        "material",
+        name=material,
+        texture=texture,
+        texrepeat=[st.floor_tiles] * 2,
+        texuniform=True,
+        specular=0.1,
+        shininess=0.1,
+    )
+
+
 def _room_floors(root: mjcf.RootElement, layout: Layout) -> None:
     """A house's floors: each room's cell in that room's own floor."""
     for i, room in enumerate(layout.rooms):
-        st = room.style
-        root.asset.add(
-            "texture",
-            name=f"floor_tex_{i}",
-            type="2d",
-            builtin="checker",
-            width=64,
-            height=64,
-            rgb1=list(st.floor_rgb),
-            rgb2=list(st.floor_rgb2),
-        )
-        root.asset.add(
-            "material",
-            name=f"floor_{i}",
-            texture=f"floor_tex_{i}",
-            texrepeat=[st.floor_tiles] * 2,
-            texuniform=True,
-            specular=0.1,
-            shininess=0.1,
-        )
+        _floor_material(root, room.style, f"floor_tex_{i}", f"floor_{i}")
         _box(
             root.worldbody,
             f"floor_{i}",
