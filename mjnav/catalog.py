@@ -48,10 +48,31 @@ KINDS: tuple[str, ...] = ("kitchen", "living_room", "bedroom", "bathroom")
 HOUSE = "house"
 #: ``scenes=`` value of the stream of procedural houses (docs/spec.md, "Houses").
 HOUSES = "houses"
+#: Seeds the fixed house sets skip: houses that fail the env's compiled check
+#: (``World.problems``: house_p216's CellPhone_2 is visible from no reachable pose), found when
+#: the sets' episode lists were generated (2026-12-22); the set takes the next seed instead.
+HOUSE_SETS_EXCLUDED = frozenset({216})
+
+
+def _house_seeds(start: int, count: int) -> tuple[int, ...]:
+    """`count` seeds from `start` on, skipping ``HOUSE_SETS_EXCLUDED``."""
+    seeds: list[int] = []
+    seed = start
+    while len(seeds) < count:
+        if seed not in HOUSE_SETS_EXCLUDED:
+            seeds.append(seed)
+        seed += 1
+    return tuple(seeds)
+
+
 #: The fixed house sets (``scenes="houses:val"``, ``"houses:test"``): ``house_p{seed}`` for the
-#: seeds of each range. The stream draws its houses from ``HOUSE_STREAM_SEEDS`` only, so it never
-#: meets a fixed house (as the room stream never meets a catalogue room).
-HOUSE_SETS: dict[str, range] = {"val": range(0, 200), "test": range(200, 400)}
+#: 200 seeds of each (val 0-199, test 200-400 without 216). The stream draws its houses from
+#: ``HOUSE_STREAM_SEEDS`` only, so it never meets a fixed house (as the room stream never meets a
+#: catalogue room).
+HOUSE_SETS: dict[str, tuple[int, ...]] = {
+    "val": _house_seeds(0, 200),
+    "test": _house_seeds(200, 200),
+}
 HOUSE_STREAM_SEEDS = range(1000, 2**63)
 
 #: Scenes of each kind, numbered 01..30, and the split each number range belongs to
@@ -176,7 +197,7 @@ def split_of(name: str) -> str:
 
 def house_names(split: str) -> list[str]:
     """The names of a fixed house set (``"val"``: ``house_p0`` .. ``house_p199``, ``"test"``:
-    ``house_p200`` .. ``house_p399``).
+    ``house_p200`` .. ``house_p400`` without ``house_p216``: ``HOUSE_SETS_EXCLUDED``).
 
     Raises:
         ValueError: for another split.

@@ -13,6 +13,16 @@ from pathlib import Path
 from typing import IO, Any
 
 
+def _umask() -> int:
+    mask = os.umask(0)  # the only portable read of the umask is to set it and put it back
+    os.umask(mask)
+    return mask
+
+
+#: The process's umask, read once at import (``atomic_write`` gives files the mode it implies).
+_UMASK = _umask()
+
+
 @contextlib.contextmanager
 def atomic_write(
     path: str | os.PathLike[str], mode: str = "w", *, fsync: bool = False
@@ -42,6 +52,9 @@ def atomic_write(
             if fsync:
                 f.flush()
                 os.fsync(f.fileno())
+        # mkstemp makes the file 0600; give it the mode a plain open() would (0666 less the
+        # umask), so a list, result or checkpoint is as readable as any other file of the user.
+        os.chmod(tmp, 0o666 & ~_UMASK)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

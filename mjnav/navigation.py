@@ -3,7 +3,11 @@
 Poses reachable by the actions are exact (``mjnav.rules.LatticePose``). Shortest paths are A* over
 (position, yaw) on the env's own action graph (``LatticePose.after``); pitch changes commute with
 every other action, so they are added at the goal, where the cheapest horizon that sees the target
-is chosen.
+is chosen. Its heuristic is a lower bound of two parts: the forward steps that the geodesic field
+to the cells that might see the target asks for (``NavMesh._might_see``: within reach, and not
+hidden behind one box from the whole cell), plus the turns that a relaxed search over (cell,
+heading) needs (``NavMesh.turn_bounds``). Both keep A* exact; they keep it fast in houses, where a
+target behind a wall used to make the whole lattice around it look close.
 """
 
 from __future__ import annotations
@@ -18,6 +22,8 @@ from mjnav import _model_cache, geometry
 from mjnav._cache import LRU
 from mjnav.rules import (
     AGENT_RADIUS,
+    EYE_HEIGHT,
+    MOVES,
     PITCH_LEVELS,
     SQRT_HALF,
     STEP,
@@ -32,6 +38,47 @@ from mjnav.sim import Simulator
 
 #: The actions A* expands (looks commute with them and are added at the goal).
 _MOVES = (Action.MOVE_AHEAD, Action.ROTATE_LEFT, Action.ROTATE_RIGHT)
+#: Height (m) from which a ray-blocking box takes part in ``NavMesh._might_see``.
+_TALL_BOX = 1.0
+#: ``NavMesh.turn_bounds`` where no relaxed path reaches the goal.
+UNREACHED = np.iinfo(np.int32).max
+
+
+def _move_offsets(res: float) -> list[list[tuple[int, int]]]:
+    """Per heading, the cell offsets a MOVE_AHEAD can land on from any point of a cell.
+
+    A coordinate that changes by d cells (2.5 or 1.77 here, never a whole number) ends in the
+    cell floor(d) or floor(d) + 1 from its own; one that does not change stays in its cell (its
+    lattice offsets, hence its float, are untouched).
+    """
+    out = []
+    for xs, xd, ys, yd in MOVES:
+        per_axis = []
+        for steps, diagonals in ((xs, xd), (ys, yd)):
+            if steps == diagonals == 0:
+                per_axis.append((0,))
+            else:
+                d = STEP * (steps + diagonals * SQRT_HALF) / res
+                if d == math.floor(d):
+                    raise ValueError(f"a step of {d} cells: turn_bounds needs a fractional one")
+                per_axis.append((math.floor(d), math.floor(d) + 1))
+        out.append([(di, dj) for di in per_axis[0] for dj in per_axis[1]])
+    return out
+
+
+def _closure(reached: np.ndarray, free: np.ndarray, offsets: list[tuple[int, int]]) -> np.ndarray:
+    """Every free cell from which moves by `offsets` through free cells reach `reached`."""
+    nx, ny = reached.shape
+    out = reached.copy()
+    while True:
+        grown = out.copy()
+        for di, dj in offsets:  # a cell whose move lands on a reached cell is reached
+            src = out[max(di, 0) : nx + min(di, 0), max(dj, 0) : ny + min(dj, 0)]
+            grown[max(-di, 0) : nx + min(-di, 0), max(-dj, 0) : ny + min(-dj, 0)] |= src
+        grown &= free
+        if (grown == out).all():
+            return out
+        out = grown
 
 
 @dataclass
@@ -47,6 +94,7 @@ class _SceneGrid:
     reachable: np.ndarray | None = None
     fields: dict[int, tuple[np.ndarray, np.ndarray]] = field(default_factory=dict)
     points: dict[int, np.ndarray] = field(default_factory=dict)
+    turns: dict[int, np.ndarray] = field(default_factory=dict)  # in memory only (cheap to make)
 
     def to_arrays(self) -> dict[str, np.ndarray]:
         """The grid as named arrays (for the disk cache, ``_model_cache.store_arrays``)."""
@@ -148,7 +196,7 @@ class NavMesh:
         self._grid = grid = _GRIDS.get_or_make(key, lambda: _stored_or_new(sim, resolution))
         self.nx, self.ny, self.cells = grid.nx, grid.ny, grid.cells
         self.free_strict, self.free_relaxed = grid.free_strict, grid.free_relaxed
-        self._fields, self._points = grid.fields, grid.points
+        self._fields, self._points, self._turns = grid.fields, grid.points, grid.turns
 
     # ------------------------------------------------------------------------- the start lattice
 
@@ -260,7 +308,7 @@ class NavMesh:
             for p in pts:
                 dmin = np.minimum(dmin, np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1]))
             near = dmin.reshape(self.nx, self.ny)
-            goal_relaxed = self.free_relaxed & (near <= VISIBILITY_DISTANCE + self.res * SQRT_HALF)
+            goal_relaxed = self.free_relaxed & self._might_see(category)
             heur = geometry.grid_distances(
                 self.free_relaxed, goal_relaxed, self.res, cut_corners=True
             )
@@ -276,6 +324,55 @@ class NavMesh:
             self._fields[category] = got
             self._persist()
         return got
+
+    def _might_see(self, category: int) -> np.ndarray:
+        """bool (nx, ny): the cells where some position might see `category` (A*'s goal).
+
+        A cell counts when a target point lies within 1.5 m plus half the cell's diagonal of its
+        centre (so within 1.5 m of some position in it) and no single ray-blocking box hides that
+        point from every eye position in the cell. The shadow of a convex box seen from a point
+        is convex, so the box hides it from the whole square of eye positions when it hides it
+        from the four corners. Without the box test, a target behind a wall made every cell
+        across the wall a goal, and A* searched the whole lattice there: a house path of 31
+        actions took 40 s.
+        """
+        sim = self.sim
+        boxes, owner = sim.ray_blocking_boxes()
+        # Tall boxes only (walls, cabinets, fridges: 1 m or more): a small one seldom hides a
+        # point from a whole cell, and fewer boxes keep the test cheap (any subset keeps the
+        # goal a superset of the cells that see).
+        tall = boxes[:, 5] - boxes[:, 2] >= _TALL_BOX
+        boxes, owner = boxes[tall], owner[tall]
+        reach = VISIBILITY_DISTANCE + self.res * SQRT_HALF
+        flat_free = self.free_relaxed.ravel()
+        out = np.zeros(self.nx * self.ny, dtype=bool)
+        corners = np.array([(0, 0), (1, 0), (0, 1), (1, 1)], dtype=float)
+        for inst, pts in enumerate(sim.instance_points):
+            if sim.instance_category[inst] != category:
+                continue
+            for p in pts:
+                d = np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1])
+                cand = np.flatnonzero((d <= reach) & flat_free & ~out)
+                if not len(cand):
+                    continue
+                lo, hi = p[:2] - reach - self.res, p[:2] + reach + self.res
+                sel = (
+                    (owner != inst)
+                    & (boxes[:, 0] < hi[0])
+                    & (boxes[:, 3] > lo[0])
+                    & (boxes[:, 1] < hi[1])
+                    & (boxes[:, 4] > lo[1])
+                )
+                if not sel.any():
+                    out[cand] = True
+                    continue
+                i, j = np.divmod(cand, self.ny)
+                xy = (np.stack([i, j], axis=1)[:, None, :] + corners[None]) * self.res
+                eyes = np.concatenate([xy, np.full((*xy.shape[:2], 1), EYE_HEIGHT)], axis=2)
+                cross = geometry.segments_cross_each_box(eyes.reshape(-1, 3), p, boxes[sel])
+                hidden = cross.reshape(len(cand), 4, -1).all(axis=1).any(axis=1)
+                out[cand[~hidden]] = True
+        return out.reshape(self.nx, self.ny)
 
     def _persist(self) -> None:
         """Write the scene grid to the disk cache (after it gained a field or its lattice)."""
@@ -313,39 +410,92 @@ class NavMesh:
                         best = min(best, float(value) + math.hypot(cx - lp.x, cy - lp.y))
         return best
 
+    def turn_bounds(self, category: int) -> np.ndarray:
+        """A lower bound on the turns any path needs from each (heading, cell) to see `category`.
+
+        int32 [8, nx, ny]; ``UNREACHED`` where even the relaxed moves below never get there. It is
+        the 0-1 shortest path, turns costing 1 and moves 0, over relaxed moves: from a cell, a
+        MOVE_AHEAD at heading k may land in every cell that a 0.25 m step from any point of the
+        cell can reach (two per coordinate that changes, ``_move_offsets``), if that cell is
+        relaxed-free; the goal is the heuristic field's (any cell within 1.5 m + half a cell
+        diagonal of a target point). Every real path maps onto a relaxed one with the same turns,
+        so a path from a pose needs at least this many turns, and at least the heuristic field's
+        forward steps besides: A* adds the two (``shortest_path``). Without it, a house path of
+        50 actions expanded ~120 000 states, most of them at headings that need turns the old
+        bound did not count.
+        """
+        got = self._turns.get(category)
+        if got is None:
+            heur, _ = self.fields(category)
+            free = self.free_relaxed
+            reached = np.broadcast_to(free & (heur == 0.0), (8, self.nx, self.ny)).copy()
+            offsets = _move_offsets(self.res)
+            bound = np.full((8, self.nx, self.ny), UNREACHED, dtype=np.int32)
+            turns = 0
+            while True:
+                for k in range(8):
+                    reached[k] = _closure(reached[k], free, offsets[k])
+                bound[reached & (bound == UNREACHED)] = turns
+                grown = reached | np.roll(reached, 1, axis=0) | np.roll(reached, -1, axis=0)
+                if (grown == reached).all():
+                    break
+                reached, turns = grown, turns + 1
+            (got,) = _frozen(bound)
+            self._turns[category] = got
+        return got
+
     # ------------------------------------------------------------------------- shortest paths
 
     def shortest_path(
-        self, start: LatticePose, category: int, *, max_expansions: int = 300_000
+        self,
+        start: LatticePose,
+        category: int,
+        *,
+        max_expansions: int = 300_000,
+        count_turns: bool = True,
     ) -> list[int] | None:
         """Optimal action sequence from `start` to a pose that sees `category` (DONE excluded).
 
-        Returns None if no such pose is reachable within `max_expansions` A* expansions.
+        ``count_turns=False`` leaves the turns out of A*'s heuristic (the same optimal length,
+        found with many more expansions; for tests). Returns None if no such pose is reachable
+        within `max_expansions` A* expansions.
         """
         heur, _ = self.fields(category)
+        turns = self.turn_bounds(category) if count_turns else None
         slack = 2 * self.res
-        # Both depend on the position only, which the search meets at up to 8 headings: memoised
-        # per search by the position's offsets from the start's origin (exact, and a house path
-        # expands thousands of states).
-        h_memo: dict[tuple[int, int, int, int], int] = {}
+        # The heuristic: forward steps the geodesic field asks for, plus the turns that
+        # ``turn_bounds`` asks for (each bounds the actions of its own kind, so the sum is a lower
+        # bound). The position's part is memoised per search by its offsets from the start's
+        # origin (exact, and the search meets a position at up to 8 headings).
+        h_memo: dict[tuple[int, int, int, int], tuple[int, int, int]] = {}
         near_memo: dict[tuple[int, int, int, int], bool] = {}
 
         def h(lp: LatticePose) -> int:
             key = lp.offsets()
             got = h_memo.get(key)
             if got is None:
-                g = float(heur[self._cell(lp.x, lp.y)])
-                got = (
+                i, j = self._cell(lp.x, lp.y)
+                g = float(heur[i, j])
+                steps = (
                     10**6 if not math.isfinite(g) else max(0, math.ceil((g - slack) / STEP - 1e-9))
                 )
-                h_memo[key] = got
-            return got
+                got = h_memo[key] = (steps, i, j)
+            steps, i, j = got
+            if turns is None:
+                return steps
+            t = int(turns[lp.yaw, i, j])
+            return 10**6 if t == UNREACHED else steps + t
 
         def near(lp: LatticePose) -> bool:
+            # Whether any heading and horizon here could see the target: a target point within
+            # 1.5 m whose ray hits it first, frustum aside (``_sees_any``: a superset of
+            # ``visible`` at every heading and horizon, so the probes below skip only misses).
             key = lp.offsets()
             got = near_memo.get(key)
             if got is None:
-                got = near_memo[key] = self.near_target(lp.x, lp.y, category)
+                x, y = lp.x, lp.y
+                got = self.near_target(x, y, category) and self._sees_any(x, y, category)
+                near_memo[key] = got
             return got
 
         pitch_order = sorted(PITCH_LEVELS, key=lambda p: abs(p - start.pitch))

@@ -168,6 +168,12 @@ class Simulator:
         self.instance_points = [
             xpos[self.geom_instance == i].copy() for i in range(len(self.instance_names))
         ]
+        # The instances of each category, for the visibility queries that name one (a house has
+        # ~200 instances, and A* asks a query per state).
+        self._blocking: tuple[np.ndarray, np.ndarray] | None = None
+        self._instances_of: dict[int, list[int]] = {}
+        for i, cat in enumerate(self.instance_category):
+            self._instances_of.setdefault(cat, []).append(i)
 
     def _index_obstacles(self) -> None:
         """World bounding boxes of everything that stands in the agent's way."""
@@ -235,10 +241,13 @@ class Simulator:
         eye = self.eye(pose.x, pose.y)
         fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
         found = []
-        for inst, pts in enumerate(self.instance_points):
-            if category is not None and self.instance_category[inst] != category:
-                continue
-            v = pts - eye
+        pool = (
+            range(len(self.instance_points))
+            if category is None
+            else self._instances_of.get(category, ())
+        )
+        for inst in pool:
+            v = self.instance_points[inst] - eye
             mask = np.hypot(v[:, 0], v[:, 1]) <= VISIBILITY_DISTANCE
             if in_frustum:
                 z = v @ fwd
@@ -247,6 +256,36 @@ class Simulator:
             if mask.any() and self._rays_hit(eye, v[mask], inst):
                 found.append(inst)
         return found
+
+    def ray_blocking_boxes(self, shrink: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
+        """The axis-aligned box geoms that stop the visibility rays, each shrunk by `shrink`.
+
+        Box geoms in the rays' groups, opaque (alpha > 0, their material's too) and axis-aligned
+        in the world, so that their world bounding box is the geom itself: a segment through the
+        inside of one (shrunk, against float edges) meets that geom. Returns boxes (N, 6) as
+        (x0, y0, z0, x1, y1, z1) and the target instance of each (-1 for none). ``NavMesh``
+        bounds the visibility rule with them (``NavMesh.fields``).
+        """
+        if self._blocking is None:
+            m = self.model
+            rgba_alpha = np.where(
+                m.geom_matid >= 0, m.mat_rgba[np.maximum(m.geom_matid, 0), 3], m.geom_rgba[:, 3]
+            )
+            xmat = np.abs(self.data.geom_xmat.reshape(-1, 3, 3))
+            aligned = (np.abs(xmat - np.round(xmat)) < 1e-9).all(axis=(1, 2))
+            keep = (
+                (m.geom_type == mujoco.mjtGeom.mjGEOM_BOX)
+                & (self._ray_groups[m.geom_group] == 1)
+                & (rgba_alpha > 0)
+                & (m.geom_rgba[:, 3] > 0)
+                & aligned
+            )
+            boxes = self.geom_aabb_world[keep].copy()
+            boxes[:, :3] += shrink
+            boxes[:, 3:] -= shrink
+            ok = (boxes[:, 3:] > boxes[:, :3]).all(axis=1)
+            self._blocking = (boxes[ok], self.geom_instance[keep][ok].copy())
+        return self._blocking
 
     def _rays_hit(self, eye: np.ndarray, vecs: np.ndarray, inst: int) -> bool:
         n = len(vecs)

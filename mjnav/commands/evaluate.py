@@ -40,7 +40,12 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         help="keyword arguments for a PKG.MODULE:NAME agent (values are Python literals or "
         "strings)",
     )
-    p.add_argument("--split", choices=["train", "val", "test"], default="val")
+    p.add_argument(
+        "--split",
+        choices=["train", "val", "test", "houses:val", "houses:test"],
+        default="val",
+        help="episode list (default val; houses:val / houses:test: the fixed house sets)",
+    )
     p.add_argument(
         "--episodes",
         type=int,

@@ -5,11 +5,14 @@ any agent on a list in the paper's Table 1 layout (``scoring.evaluate_agent``)."
 from __future__ import annotations
 
 from mjnav.episodes.lists import (
+    EPISODES_PER_HOUSE,
     EPISODES_PER_KIND,
     FORMAT,
+    HOUSE_LISTS,
     SEED,
     Episode,
     generate,
+    generate_houses,
     load,
     path_for,
     save,
@@ -20,8 +23,10 @@ from mjnav.episodes.runner import EpisodeRecord, run_episode, run_episodes, spre
 from mjnav.episodes.scoring import episode_list, evaluate_agent, format_result
 
 __all__ = [
+    "EPISODES_PER_HOUSE",
     "EPISODES_PER_KIND",
     "FORMAT",
+    "HOUSE_LISTS",
     "SEED",
     "Episode",
     "EpisodeRecord",
@@ -31,6 +36,7 @@ __all__ = [
     "evaluate_agent",
     "format_result",
     "generate",
+    "generate_houses",
     "load",
     "make_agent",
     "path_for",

@@ -15,11 +15,26 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from mjnav.catalog import KINDS, SPLIT_RANGES, kind_of, scene_names
+from mjnav.catalog import (
+    HOUSE_SETS,
+    HOUSES,
+    KINDS,
+    SPLIT_RANGES,
+    house_names,
+    kind_of,
+    scene_names,
+)
 from mjnav.fileio import BadFileError, atomic_write, read_json
 
 #: Episodes per scene kind in the shipped val and test lists.
 EPISODES_PER_KIND = 250
+#: Episodes per house in the shipped house lists (200 houses a set: 1000 episodes, docs/spec.md,
+#: "Houses").
+EPISODES_PER_HOUSE = 5
+#: The fixed house sets with a shipped list (``scenes=`` and ``--split`` values).
+HOUSE_LISTS = (f"{HOUSES}:val", f"{HOUSES}:test")
+#: Every split with a shipped list.
+LIST_SPLITS = ("val", "test", *HOUSE_LISTS)
 #: Seed of the shipped lists.
 SEED = 2026
 _DATA = Path(__file__).parents[1] / "data"
@@ -99,22 +114,96 @@ def generate(
     return out
 
 
+def generate_houses(
+    house_set: str,
+    *,
+    per_house: int = EPISODES_PER_HOUSE,
+    seed: int = SEED,
+    houses: list[str] | None = None,
+) -> list[Episode]:
+    """Generate the episode list of a fixed house set (``"houses:val"`` or ``"houses:test"``).
+
+    ``per_house`` episodes per house, ordered index-major (every house's episode 0, then every
+    house's episode 1, ...), so the first N of the list visit N different houses. Episode ``i``
+    of a house depends only on (seed, set, house, i), as in ``generate``; ``houses`` regenerates
+    the part of the list that those houses hold.
+
+    Raises:
+        ValueError: for another set.
+    """
+    from mjnav.env import ObjectNavEnv  # local: lists load without dm_control
+
+    if house_set not in HOUSE_LISTS:
+        raise ValueError(f"unknown house set {house_set!r}; valid: {list(HOUSE_LISTS)}")
+    pool = house_names(house_set.partition(":")[2]) if houses is None else list(houses)
+    env = ObjectNavEnv(scenes=pool, observations=("target",), scene_cache_size=1)
+    by_house: dict[str, list[Episode]] = {}
+    try:
+        for scene in pool:
+            for i in range(per_house):
+                _, info = env.reset(seed=_seed(house_set, scene, i, seed), options={"scene": scene})
+                by_house.setdefault(scene, []).append(
+                    Episode(
+                        episode_id=f"{house_set}/{scene}/{i}",
+                        scene=scene,
+                        target=info["target_name"],
+                        start_pose=tuple(float(v) for v in info["pose"]),
+                        optimal_length=int(info["optimal_length"]),
+                    )
+                )
+    finally:
+        env.close()
+    return _index_major(by_house, pool, per_house)
+
+
+def _index_major(
+    by_house: dict[str, list[Episode]], pool: list[str], per_house: int
+) -> list[Episode]:
+    return [by_house[scene][i] for i in range(per_house) for scene in pool]
+
+
+def _house_part(args: tuple[str, list[str], int, int]) -> list[Episode]:
+    house_set, houses, per_house, seed = args
+    return generate_houses(house_set, per_house=per_house, seed=seed, houses=houses)
+
+
+def generate_houses_parallel(
+    house_set: str, *, jobs: int, per_house: int = EPISODES_PER_HOUSE, seed: int = SEED
+) -> list[Episode]:
+    """``generate_houses`` over ``jobs`` processes (a house takes seconds to build): the same
+    list, since each episode depends only on its own (seed, set, house, index)."""
+    import multiprocessing as mp
+
+    if house_set not in HOUSE_LISTS:
+        raise ValueError(f"unknown house set {house_set!r}; valid: {list(HOUSE_LISTS)}")
+    pool = house_names(house_set.partition(":")[2])
+    parts = [(house_set, pool[k::jobs], per_house, seed) for k in range(jobs)]
+    with mp.get_context("spawn").Pool(jobs) as workers:
+        done = workers.map(_house_part, parts)
+    by_house: dict[str, list[Episode]] = {}
+    for episodes in done:
+        for e in episodes:
+            by_house.setdefault(e.scene, []).append(e)
+    return _index_major(by_house, pool, per_house)
+
+
 def path_for(split: str) -> Path:
-    """Where the shipped list of `split` lives."""
-    return _DATA / f"episodes_{split}.json"
+    """Where the shipped list of `split` lives (``houses:val`` -> ``episodes_houses_val.json``)."""
+    return _DATA / f"episodes_{split.replace(':', '_')}.json"
 
 
 def load(split: str) -> list[Episode]:
-    """The fixed episode list of "val" or "test".
+    """The fixed episode list of "val", "test", "houses:val" or "houses:test".
 
     Raises:
         ValueError: for a split without a shipped list (train episodes are sampled on the fly).
         BadFileError: the shipped file was damaged or edited into something that is not a list
             (``read``).
     """
-    if split not in ("val", "test"):
+    if split not in LIST_SPLITS:
         raise ValueError(
-            f"no fixed episode list for split {split!r}: lists ship for 'val' and 'test'; "
+            f"no fixed episode list for split {split!r}: lists ship for "
+            f"{', '.join(repr(s) for s in LIST_SPLITS)}; "
             "train episodes are sampled by the env (env.reset(seed=...))"
         )
     return read(path_for(split))
@@ -140,7 +229,7 @@ def read(path: str | Path) -> list[Episode]:
     episodes = data.get("episodes")
     if not isinstance(episodes, list) or not episodes:
         raise BadFileError(path, "no 'episodes' list, or an empty one", _EXPECTED)
-    known = set(scene_names())
+    known = set(scene_names()) | {h for split in HOUSE_SETS for h in house_names(split)}
     fields = {f.name for f in Episode.__dataclass_fields__.values()}
     out = []
     for i, e in enumerate(episodes):
@@ -159,7 +248,9 @@ def read(path: str | Path) -> list[Episode]:
         if isinstance(length, bool) or not isinstance(length, int) or length < 1:
             raise BadFileError(path, f"{where} has optimal_length {length!r}", "a positive integer")
         if not isinstance(e["scene"], str) or e["scene"] not in known:
-            raise BadFileError(path, f"{where} names scene {e['scene']!r}", "a catalogue scene")
+            raise BadFileError(
+                path, f"{where} names scene {e['scene']!r}", "a catalogue scene or a fixed house"
+            )
         if (
             not isinstance(e["target"], str)
             or e["target"] not in CATEGORIES
@@ -183,7 +274,11 @@ def save(
         "format": FORMAT,
         "split": split,
         "seed": seed,
-        "per_kind": EPISODES_PER_KIND,
+        **(
+            {"per_house": EPISODES_PER_HOUSE}
+            if split in HOUSE_LISTS
+            else {"per_kind": EPISODES_PER_KIND}
+        ),
         "episodes": [asdict(e) for e in episodes],
     }
     with atomic_write(path) as f:
@@ -195,10 +290,16 @@ def save(
 def main(argv: list[str] | None = None) -> int:
     """Regenerate the shipped lists: ``python -m mjnav.episodes [--split val test]``."""
     ap = argparse.ArgumentParser(prog="python -m mjnav.episodes", description=main.__doc__)
-    ap.add_argument("--split", nargs="+", default=["val", "test"], choices=["val", "test"])
+    ap.add_argument("--split", nargs="+", default=["val", "test"], choices=list(LIST_SPLITS))
     ap.add_argument("--per-kind", type=int, default=EPISODES_PER_KIND)
+    ap.add_argument("--jobs", type=int, default=1, help="processes for the house lists (default 1)")
     args = ap.parse_args(argv)
+    if args.jobs < 1:
+        ap.error(f"--jobs must be at least 1, got {args.jobs}")
     for split in args.split:
-        eps = generate(split, per_kind=args.per_kind)
+        if split in HOUSE_LISTS:
+            eps = generate_houses_parallel(split, jobs=args.jobs)
+        else:
+            eps = generate(split, per_kind=args.per_kind)
         print(f"{split}: {len(eps)} episodes -> {save(split, eps)}")
     return 0

@@ -5,7 +5,8 @@
     print(mjnav.episodes.format_result(row))
 
 Episode lists: ``val`` and ``test`` are mjnav's shipped lists (``mjnav.episodes.load``, 250 per
-scene kind); ``train`` is a fixed, seeded sample from given training scenes (250 per kind spread
+scene kind), ``houses:val`` and ``houses:test`` those of the fixed house sets (5 per house, 1000
+each); ``train`` is a fixed, seeded sample from given training scenes (250 per kind spread
 over those scenes, the rule of ``mjnav.episodes.generate``). ``episodes=N`` takes the first N of a
 list *spread across kinds*: the kinds' sub-lists (in list order) are interleaved round-robin, so
 N = 40 gives 10 per kind. Every episode runs at the env's own step limits unless ``max_steps``
@@ -24,7 +25,7 @@ from typing import Any
 import gymnasium as gym
 
 from mjnav.catalog import kind_of, resolve_scenes
-from mjnav.episodes.lists import generate, load
+from mjnav.episodes.lists import HOUSE_LISTS, generate, load
 from mjnav.episodes.runner import run_episodes, spread
 from mjnav.fileio import atomic_write
 
@@ -56,8 +57,12 @@ def episode_list(
             "train", per_kind=min(per_kind, 250), seed=TRAIN_SAMPLE_SEED, scenes=names
         )
         return spread(sample, n)
+    if split in HOUSE_LISTS:
+        return spread(load(split), n)  # index-major: the first n visit n different houses
     if split not in ("val", "test"):
-        raise ValueError(f"unknown split {split!r}; valid: train, val, test")
+        raise ValueError(
+            f"unknown split {split!r}; valid: train, val, test, {', '.join(HOUSE_LISTS)}"
+        )
     try:
         eps = load(split)
     except FileNotFoundError:
@@ -143,7 +148,7 @@ def evaluate_agent(
             ``PKG.MODULE:NAME``: ``mjnav.episodes.registry``). A checkpoint is scored in the
             env it was trained for (its render size and perception; ``observations`` and
             ``render_size`` do not apply).
-        split: ``train``, ``val`` or ``test``.
+        split: ``train``, ``val``, ``test``, ``houses:val`` or ``houses:test``.
         episodes: First N episodes of the list, spread across kinds (None: all 1000).
         scenes: Training scenes for ``split="train"``.
         observations: The env's observation keys (what the agent reads).

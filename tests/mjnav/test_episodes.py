@@ -33,6 +33,46 @@ def test_lists_are_regenerated_exactly_from_the_seed():
     assert again == shipped
 
 
+def _recomputed_lengths(eps):
+    """Each episode's optimal length from the current A* (actions to success plus DONE)."""
+    from mjnav.catalog import CATEGORY_INDEX
+    from mjnav.env import ObjectNavEnv
+    from mjnav.rules import LatticePose
+
+    scenes = sorted({e.scene for e in eps})
+    env = ObjectNavEnv(scenes=scenes, observations=("target",), compute_optimal_length=False)
+    try:
+        out = {}
+        for e in sorted(eps, key=lambda e: e.scene):
+            env.reset(options=e.reset_options())
+            path = env.unwrapped._world.nav.shortest_path(
+                LatticePose.at(*e.start_pose), CATEGORY_INDEX[e.target]
+            )
+            out[e.episode_id] = -1 if path is None else len(path) + 1
+        return out
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("split", ["val", "test"])
+def test_shipped_optimal_lengths_are_todays_for_a_sample(split):
+    """Every 25th episode (and the four test episodes whose lengths were stale until 2026-12-22:
+    the list dated from before later scene fixes) has the optimal length that A* finds today.
+    ``-m slow`` checks all 2 000."""
+    eps = episodes.load(split)
+    stale = {"test/bathroom_28/10", "test/bathroom_29/13", "test/bathroom_29/30"}
+    sample = [e for i, e in enumerate(eps) if i % 25 == 0 or e.episode_id in stale]
+    got = _recomputed_lengths(sample)
+    assert {e.episode_id: e.optimal_length for e in sample} == got
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("split", ["val", "test"])
+def test_shipped_optimal_lengths_are_todays(split):
+    eps = episodes.load(split)
+    assert {e.episode_id: e.optimal_length for e in eps} == _recomputed_lengths(eps)
+
+
 def test_train_has_no_fixed_list():
     with pytest.raises(ValueError, match="sampled"):
         episodes.load("train")
@@ -89,3 +129,38 @@ def test_run_episode_reports_info_success_and_calls_back():
         "return",
     ]
     env.close()
+
+
+@pytest.mark.parametrize("house_set", ["houses:val", "houses:test"])
+def test_house_lists_hold_5_episodes_a_house_index_major(house_set):
+    """1000 episodes over the set's 200 houses, every house's episode 0 first, then 1, ...: the
+    first N of the list (``mjnav eval --episodes N``) visit N different houses."""
+    from mjnav.catalog import house_names
+
+    eps = episodes.load(house_set)
+    names = house_names(house_set.partition(":")[2])
+    assert len(eps) == 1000 and len({e.episode_id for e in eps}) == 1000
+    for k, e in enumerate(eps):
+        assert e.scene == names[k % 200] and e.episode_id == f"{house_set}/{e.scene}/{k // 200}"
+        assert e.optimal_length >= 2 and e.start_pose[2] % 45 == 0 and e.start_pose[3] == 0
+    from mjnav.episodes.scoring import episode_list
+
+    assert len({e.scene for e in episode_list(house_set, 40)}) == 40
+
+
+def test_house_lists_are_regenerated_exactly_from_the_seed():
+    shipped = [e for e in episodes.load("houses:val") if e.scene in ("house_p0", "house_p1")]
+    again = episodes.generate_houses("houses:val", houses=["house_p0", "house_p1"])
+    assert again == shipped
+
+
+def test_a_list_naming_a_house_outside_the_fixed_sets_is_refused(tmp_path):
+    from mjnav.fileio import BadFileError
+
+    eps = episodes.load("houses:test")[:2]
+    bad = [eps[0], episodes.Episode(**{**eps[1].__dict__, "scene": "house_p5000"})]
+    path = episodes.save("houses:test", bad, tmp_path / "list.json")
+    from mjnav.episodes.lists import read
+
+    with pytest.raises(BadFileError, match="house_p5000"):
+        read(path)

@@ -143,3 +143,15 @@ def test_spheres_screen_rect_edge_cases():
     ahead = np.array([[4.0, 0.0, 0.0]])
     c0, r0, w, h = geometry.spheres_screen_rect(ahead, np.array([0.05]), eye, xmat, 1.0, 32)
     assert c0 < 16 < c0 + w and r0 < 16 < r0 + h and w <= 6 and h <= 6
+
+
+def test_clearance_is_the_nearest_box_distance_bit_for_bit():
+    """Blockwise (``_CLEARANCE_BLOCK`` boxes at a time) it equals the full matrix's minimum."""
+    rng = np.random.default_rng(3)
+    points = rng.uniform(0.0, 12.0, (700, 2))
+    lo = rng.uniform(0.0, 12.0, (3 * geometry._CLEARANCE_BLOCK + 5, 2))
+    boxes = np.concatenate([lo, lo + rng.uniform(0.05, 1.0, lo.shape)], axis=1)
+    got = geometry.clearance(points, boxes)
+    assert np.array_equal(got, geometry.box_distances(points, boxes).min(axis=1))
+    assert (got == 0.0).any() and (got > 0.0).any()  # points inside boxes and outside
+    assert np.isinf(geometry.clearance(points, boxes[:0])).all()

@@ -109,3 +109,13 @@ def test_houses_stream_plays_end_to_end_with_the_oracle():
             assert not term and trunc == (k == 500), k
     finally:
         env.close()
+
+
+def test_the_oracle_scores_one_on_the_house_test_list():
+    """``mjnav eval --split houses:test``: the first episodes of the shipped list, replayed at
+    the houses' own step limit; the oracle's paths have the list's optimal lengths (SPL 1)."""
+    from mjnav.episodes.scoring import evaluate_reference
+
+    row = evaluate_reference("oracle", split="houses:test", episodes=2)
+    assert row["episodes"] == 2 and row["success"] == 1.0 and row["spl"] == 1.0
+    assert {r["scene"] for r in row["records"]} == {"house_p200", "house_p201"}

@@ -169,3 +169,60 @@ def test_a_navmesh_loaded_from_the_disk_cache_is_the_one_computed(tmp_path, monk
     assert _model_cache.load_arrays(("bedroom_03", None), navigation.CELL) is None
     fresh_world().close()
     assert calls, "a changed file was used"
+
+
+@pytest.mark.parametrize("scene", ["kitchen_03", "bedroom_04", "house_p3"])
+def test_the_search_goal_holds_every_pose_that_sees_the_target(scene, world_cache):
+    """A*'s goal cells (``NavMesh._might_see``, the heuristic field's zeros) are a relaxation of
+    the visibility rule: every sampled pose that sees a category stands in one of them, and the
+    turn bound there is 0. house_p3 holds the case that the box test was made for (a FloorLamp
+    behind a wall)."""
+    world = world_cache(scene)
+    nav, sim = world.nav, world.sim
+    rng = np.random.default_rng(4)
+    pts = nav.reachable_points()
+    cats = sorted(set(sim.instance_category))
+    seen = 0
+    for _ in range(400):
+        x, y = (float(v) + rng.uniform(-0.1, 0.1) for v in pts[rng.integers(len(pts))])
+        lp = LatticePose(x, y, yaw=int(rng.integers(8)), pitch=int(rng.integers(-1, 3)))
+        for cat in cats:
+            if sim.visible_instances(lp.pose(), category=cat):
+                seen += 1
+                heur, _ = nav.fields(cat)
+                cell = nav._cell(x, y)
+                assert heur[cell] == 0.0, (scene, lp, cat)
+                assert nav.turn_bounds(cat)[lp.yaw][cell] == 0
+    assert seen >= 30
+    if scene == "house_p3":  # the box test takes cells out of the 1.5 m discs: the wall's far side
+        from mjnav.catalog import CATEGORY_INDEX
+        from mjnav.rules import SQRT_HALF, VISIBILITY_DISTANCE
+
+        cat = CATEGORY_INDEX["FloorLamp"]
+        p = nav.target_points(cat)
+        d = np.hypot(nav.cells[:, None, 0] - p[None, :, 0], nav.cells[:, None, 1] - p[None, :, 1])
+        disc = (d.min(axis=1) <= VISIBILITY_DISTANCE + nav.res * SQRT_HALF).reshape(nav.nx, nav.ny)
+        disc &= nav.free_relaxed
+        goal = nav._might_see(cat)
+        assert (goal <= disc).all() and goal.sum() < 0.9 * disc.sum()
+
+
+@pytest.mark.parametrize("scene", ["living_room_05", "house_p3"])
+def test_the_turn_bound_changes_the_search_not_its_answer(scene, world_cache):
+    """With and without the turns in the heuristic, A* finds paths of the same length, and the
+    turns each optimal path makes are at least the bound at its start."""
+    world = world_cache(scene)
+    nav, sim = world.nav, world.sim
+    rng = np.random.default_rng(5)
+    pts = nav.reachable_points()
+    turns = {int(Action.ROTATE_LEFT), int(Action.ROTATE_RIGHT)}
+    for _ in range(12):
+        x, y = pts[rng.integers(len(pts))]
+        cat = sim.instance_category[int(rng.integers(len(sim.instance_names)))]
+        start = LatticePose(float(x), float(y), yaw=int(rng.integers(8)))
+        fast = nav.shortest_path(start, cat)
+        slow = nav.shortest_path(start, cat, count_turns=False)
+        assert fast is not None and slow is not None
+        assert len(fast) == len(slow), (scene, start, cat)
+        bound = nav.turn_bounds(cat)[start.yaw][nav._cell(start.x, start.y)]
+        assert sum(a in turns for a in fast) >= bound

@@ -214,7 +214,16 @@ class Detector:
         return Path(path)
 
     def backbone_state_dict(self) -> dict[str, Tensor]:
-        """The backbone's weights, keyed for the agent's ``LightCNN`` (``backbone_weights``)."""
+        """The backbone's weights, keyed for the agent's ``LightCNN`` (``backbone_weights``).
+
+        Raises:
+            ValueError: the detector's backbone is not the light CNN.
+        """
+        if self.config.backbone != "light":
+            raise ValueError(
+                f"this detector's backbone is {self.config.backbone!r}: only a 'light' one loads "
+                "into the agent's LightCNN (backbone_weights)"
+            )
         return {k: v.detach().cpu().clone() for k, v in self.net.backbone.state_dict().items()}
 
     # -- inference ------------------------------------------------------------------------------

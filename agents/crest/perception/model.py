@@ -19,10 +19,15 @@ from typing import Any
 import torch.nn.functional as F
 from torch import Tensor, nn
 
-from agents.crest.model.backbones import LightCNN, make_norm
+from agents.crest.model.backbones import EfficientNetLite0, LightCNN, make_norm
 
 #: The backbone's stage widths: the agent's ``LightCNN`` defaults (weights load into it).
 BACKBONE_WIDTHS: tuple[int, ...] = (32, 64, 128, 256)
+#: The detector's backbones (``DetectorConfig.backbone``).
+BACKBONES = ("light", "efficientnet_lite0")
+#: EfficientNet-Lite0's trunk: the MBConv block after which each stride ends (2, 4, 8, 16) and
+#: the widths there.
+_LITE0_TAPS, _LITE0_WIDTHS = (0, 2, 4, 10), (16, 24, 40, 112)
 
 
 @dataclass(frozen=True)
@@ -44,10 +49,20 @@ class DetectorConfig:
     appearance_dim: int = 64
     """Width of the appearance vector per category (the stand-in for DETR's 256-d feature)."""
 
+    backbone: str = "light"
+    """``"light"`` (the agent's ``LightCNN``, from scratch) or ``"efficientnet_lite0"`` (its
+    ImageNet-pretrained trunk, ``BACKBONES``); files without the key are ``light``."""
+
     def __post_init__(self) -> None:
-        """Validate sizes."""
+        """Validate sizes and the backbone's name."""
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.name == "backbone":
+                if v not in BACKBONES:
+                    raise ValueError(
+                        f"DetectorConfig.backbone must be one of {BACKBONES}, got {v!r}"
+                    )
+                continue
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:
                 raise ValueError(f"DetectorConfig.{f.name} must be a positive int, got {v!r}")
         if self.image_size % 16:
@@ -76,8 +91,13 @@ class DetectorNet(nn.Module):
         super().__init__()
         self.config = config
         d, fine = config.decoder, config.fine
-        self.backbone = LightCNN("group", BACKBONE_WIDTHS)
-        w2, w4, w8, w16 = BACKBONE_WIDTHS
+        if config.backbone == "light":
+            self.backbone: nn.Module = LightCNN("group", BACKBONE_WIDTHS)
+            widths = BACKBONE_WIDTHS
+        else:  # ImageNet-pretrained, its batch norms trained on with the rest
+            self.backbone = EfficientNetLite0(pretrained=True)
+            widths = _LITE0_WIDTHS
+        w2, w4, w8, w16 = widths
         self.lateral16 = nn.Conv2d(w16, d, 1)
         self.lateral8 = nn.Conv2d(w8, d, 1)
         self.lateral4 = nn.Conv2d(w4, d, 1)
@@ -92,6 +112,13 @@ class DetectorNet(nn.Module):
     def stages(self, x: Tensor) -> list[Tensor]:
         """The backbone's four stage outputs (strides 2, 4, 8, 16)."""
         out = []
+        if self.config.backbone == "efficientnet_lite0":
+            x = self.backbone.stem(x)
+            for i, block in enumerate(self.backbone.blocks):
+                x = block(x)
+                if i in _LITE0_TAPS:
+                    out.append(x)
+            return out
         for i, layer in enumerate(self.backbone.features):
             x = layer(x)
             if i % 3 == 2:  # after each conv, norm, ReLU triple
@@ -106,7 +133,8 @@ class DetectorNet(nn.Module):
 
         Returns:
             logits [N, 23, S/2, S/2] (22 categories, then background), appearance map
-            [N, A, S/2, S/2], and the backbone's stride-16 grid [N, 256, S/16, S/16].
+            [N, A, S/2, S/2], and the backbone's stride-16 grid [N, 256 (112 for
+            efficientnet_lite0), S/16, S/16].
         """
         c2, c4, c8, c16 = self.stages(x)
         up = lambda t: F.interpolate(t, scale_factor=2.0, mode="nearest")  # noqa: E731

@@ -30,7 +30,7 @@ from torch import Tensor
 from agents.crest.model.global_feature import rgb_to_input
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import Detector
-from agents.crest.perception.model import DetectorConfig, DetectorNet
+from agents.crest.perception.model import BACKBONES, DetectorConfig, DetectorNet
 from agents.crest.repo import file_sha256, load_torch_file, source_commit
 from mjnav.fileio import BadFileError
 
@@ -227,6 +227,7 @@ def train(
     progress: bool = True,
     config: DetectorConfig | None = None,
     init_from: str | Path | None = None,
+    backbone: str = "light",
 ) -> Detector:
     """Train a detector and write it to ``out``.
 
@@ -246,6 +247,8 @@ def train(
         init_from: A detector file whose weights start the run (a fine-tune: the network, not
             the optimiser or schedule, which start afresh); recorded with its SHA-256 in the
             meta and in ``last.pt``, so that ``--resume`` refuses another start.
+        backbone: ``DetectorConfig.backbone`` of the default config (``efficientnet_lite0``:
+            the ImageNet-pretrained trunk; ignored with ``config`` or ``init_from``).
 
     Returns:
         The trained detector.
@@ -263,7 +266,7 @@ def train(
         if config is not None and config != start_from.config:
             raise ValueError(f"init_from {init_from} has config {start_from.config}, not {config}")
         config = start_from.config
-    config = config or DetectorConfig(image_size=int(tr["size"]))
+    config = config or DetectorConfig(image_size=int(tr["size"]), backbone=backbone)
     (rgb, tgt), (vrgb, vtgt) = _frames(tr, config), _frames(va, config)
     weight = class_weights(tgt, config.num_categories + 1)
     net = DetectorNet(config)
@@ -338,6 +341,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="DETECTOR",
         help="start from this detector file's weights (a fine-tune; same architecture and size)",
     )
+    p.add_argument(
+        "--backbone",
+        default="light",
+        choices=BACKBONES,
+        help="light (the agent's CNN, from scratch; default) or efficientnet_lite0 (its "
+        "ImageNet-pretrained trunk, from the agent extra's wheel)",
+    )
     args = p.parse_args(argv)
     for name in ("epochs", "batch_size", "threads"):
         if getattr(args, name) < 1:
@@ -354,6 +364,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             work=args.work,
             resume=args.resume,
             init_from=args.init_from,
+            backbone=args.backbone,
         )
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

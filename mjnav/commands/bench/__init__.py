@@ -67,6 +67,12 @@ def build_parser(prog: str = "mjnav bench") -> argparse.ArgumentParser:
         default=d.switches,
         help="scene switches timed (switch_ms is their median); 0 skips them",
     )
+    ap.add_argument(
+        "--house",
+        default=d.house,
+        help="the house of the house figures (steps against --scene, resets, memory per kept "
+        "house); '' skips them",
+    )
     ap.add_argument("--json", metavar="OUT", help="also write the report as JSON to OUT")
     ap.add_argument("--no-miniworld", action="store_true", help="skip the Miniworld peer")
     ap.add_argument("--no-profile", action="store_true", help="skip the step profile")
@@ -97,10 +103,13 @@ def main(argv: list[str] | None = None, prog: str = "mjnav bench") -> int:
             loop_scenes=args.loop_scenes,
             train_size=args.train_size,
             switches=args.switches,
+            house=args.house,
         )
-        from mjnav.catalog import resolve_scenes
+        from mjnav.catalog import HOUSE, kind_of, resolve_scenes
 
         resolve_scenes(spec.scene)
+        if spec.house and kind_of(spec.house) != HOUSE:
+            raise ValueError(f"--house takes a house such as house_p4, got {spec.house!r}")
         resolve_scenes(loop_scenes(spec))
     except ValueError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)

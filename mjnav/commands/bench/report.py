@@ -78,6 +78,8 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
     if spec.miniworld and mw_installed:
         groups.append("miniworld")
     groups += ["vec", "nativevec", "rss"]
+    if spec.house:
+        groups.append("house")
     for name in groups:
         log(f"  measuring: {name} ...")
         meter = _LoadMeter()
@@ -124,6 +126,10 @@ def run_bench(spec: BenchSpec, *, log: Callable[[str], None] = print) -> dict[st
         report["env_rgb_cores_busy"] = busy
         report["free_cores_during_vec"] = free
         report["vec2_ceiling_over_env"] = min(2 * busy, free) / busy
+    for tag in ("", "64"):  # a house step's time against the room's (``_worker_house``)
+        report[f"house{tag}_step_over_room"] = ratio(
+            report.get(f"room_rgb{tag}_sps"), report.get(f"house_rgb{tag}_sps")
+        )
     report["targets"] = check_targets(report)
     return report
 
@@ -287,6 +293,17 @@ def _measurements(report: dict[str, Any]) -> list[str]:
             _x(report.get("vec2_ceiling_over_env"), "env"),
             note=f"{_fmt(report.get('free_cores_during_vec'), 2)} cores free",
         ),
+        *(
+            r.row(
+                f"house {report.get('house')}, rgb, {px} px",
+                report.get(f"house_rgb{tag}_sps"),
+                _x(report.get(f"house{tag}_step_over_room"), "room time"),
+                f"house{tag}_step_over_room",
+                " x room",
+            )
+            for tag, px in (("", size), ("64", small))
+            if report.get("house")
+        ),
         r.row(
             "Miniworld OneRoom",
             report["miniworld_oneroom_sps"],
@@ -318,6 +335,15 @@ def _details(report: dict[str, Any]) -> list[str]:
                 f"{_fmt(loop['reset_same_scene_ms'])} ms, another "
                 f"{_fmt(loop['reset_another_scene_ms'])} ms, medians)"
             )
+    if report.get("house"):
+        lines.append(
+            f"house {report['house']}: first reset {_fmt(report.get('house_first_reset_ms'))} ms "
+            "(plan, compose, compile or load from the disk cache, navmesh, fields, optimal "
+            f"length), then median {_fmt(report.get('house_reset_optimal_ms'))} ms (max "
+            f"{_fmt(report.get('house_reset_optimal_max_ms'))}) with the optimal length; "
+            f"into another kept house {_fmt(report.get('house_switch_kept_ms'))} ms; "
+            f"{_fmt(report.get('house_kept_mb'))} MB per kept house"
+        )
     return [
         *lines,
         f"peak RSS per env: {_fmt(report['rss_mb'])} MB (imports alone "

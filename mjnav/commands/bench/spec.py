@@ -38,6 +38,7 @@ TARGETS: tuple[tuple[str, str, str, float], ...] = (
     ("switch_cold_ms", "reset into a scene built for the first time, median ms", "<=", 100.0),
     ("nvec8_over_one", "mjnav vector env of 8 envs / one env, steps/s, --size", ">=", 1.7),
     ("nvec8_64_over_one", "mjnav vector env of 8 envs / one env, steps/s, 64 px", ">=", 1.7),
+    ("house64_step_over_room", "house step time / room step time, 64 px", "<=", 1.5),
 )
 
 
@@ -69,6 +70,8 @@ class BenchSpec:
     """Image side of the training figures (``loop64_sps``, ``train_obs64_sps``)."""
     switches: int = 5
     """Scene switches timed for ``switch_ms`` (the median); 0 skips them."""
+    house: str = "house_p4"
+    """The house of the house figures (steps against ``scene``, resets, memory); "" skips them."""
 
     def __post_init__(self) -> None:
         if self.size < 16 or self.steps < 1 or self.repeats < 1:

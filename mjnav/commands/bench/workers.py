@@ -359,7 +359,83 @@ def _worker_rss(spec: BenchSpec) -> dict[str, Any]:
     return {"rss_mb": peak, "rss_import_mb": base, "rss_env_mb": peak - base}
 
 
+def _rss_now_mb() -> float:
+    """This process's resident memory now, in MB (Linux ``/proc``; its peak elsewhere)."""
+    try:
+        pages = int(Path("/proc/self/statm").read_text().split()[1])
+    except (OSError, IndexError, ValueError):
+        return max_rss_mb()
+    return pages * os.sysconf("SC_PAGE_SIZE") / 2**20
+
+
+#: Houses built after the measured one, kept by the env, for the memory per kept house.
+HOUSES_KEPT = 2
+
+
+def _worker_house(spec: BenchSpec) -> dict[str, Any]:
+    """A house against the bench's room: rgb steps/s at ``size`` and ``train_size`` (repeats
+    interleaved, the same actions), the first reset (plan, compose, compile or load, navmesh,
+    fields, optimal length), resets with the optimal length, a switch between two kept houses,
+    and the memory each kept house costs."""
+    import gymnasium as gym
+
+    if not spec.house:
+        return {}
+    from mjnav.catalog import HOUSE, procedural_name
+
+    actions = action_sequence(spec.steps, spec.seed)
+    out: dict[str, Any] = {"house": spec.house}
+    t0 = time.perf_counter()
+    main = gym.make(ENV_ID, scenes=spec.house, render_size=spec.size, observations=("target",))
+    main.reset(seed=spec.seed)
+    out["house_first_reset_ms"] = 1e3 * (time.perf_counter() - t0)
+    times = []
+    for i in range(max(3, 2 * spec.repeats)):
+        t0 = time.perf_counter()
+        main.reset(seed=spec.seed + 1000 + i)
+        times.append(1e3 * (time.perf_counter() - t0))
+    out["house_reset_optimal_ms"] = median(times)
+    out["house_reset_optimal_max_ms"] = max(times)
+    # Memory per kept house, and a switch between two of them.
+    seed = int(spec.house.rpartition("_p")[2])
+    others = [procedural_name(HOUSE, seed + 1 + k) for k in range(HOUSES_KEPT)]
+    rss0 = _rss_now_mb()
+    for k, name in enumerate(others):
+        main.reset(seed=spec.seed + 2000 + k, options={"scene": name})
+    out["house_kept_mb"] = (_rss_now_mb() - rss0) / HOUSES_KEPT
+    switches = []
+    for i in range(max(4, 2 * spec.repeats)):
+        t0 = time.perf_counter()
+        main.reset(seed=spec.seed + 3000 + i, options={"scene": others[i % 2]})
+        switches.append(1e3 * (time.perf_counter() - t0))
+    out["house_switch_kept_ms"] = median(switches)
+    main.close()
+    samples: dict[str, list[float]] = {}
+    for tag, size in (("", spec.size), ("64", spec.train_size)):
+        envs = {
+            f"house_rgb{tag}_sps": gym.make(
+                ENV_ID, **{**env_kwargs(spec, ("rgb", "target"), size=size), "scenes": spec.house}
+            ),
+            f"room_rgb{tag}_sps": gym.make(
+                ENV_ID, **env_kwargs(spec, ("rgb", "target"), size=size)
+            ),
+        }
+        for env in envs.values():  # compile or load, GL context, first frames: not timed
+            run_env(env, actions[:WARMUP_STEPS], spec.seed + WARMUP_SEED_OFFSET)
+        for key in envs:
+            samples[key] = []
+        for r in range(spec.repeats):
+            for key, env in envs.items():
+                samples[key].append(len(actions) / run_env(env, actions, spec.seed + r).seconds)
+        for env in envs.values():
+            env.close()
+    out |= {k: median(v) for k, v in samples.items()}
+    out["samples"] = samples
+    return out
+
+
 WORKERS: dict[str, Callable[[BenchSpec], dict[str, Any]]] = {
+    "house": _worker_house,
     "main": _worker_main,
     "loop": _worker_loop,
     "vec": _worker_vec,

@@ -99,6 +99,22 @@ def test_loop_switch_and_train_figures_are_positive_and_finite(report: dict) -> 
         assert loops[0][key] == loops[1][key], key
 
 
+def test_house_figures_against_the_room(report: dict) -> None:
+    """The house row: steps/s of house_p4 and of the bench's room (same actions), their time
+    ratio, the resets and switches, and memory per kept house."""
+    assert report["house"] == "house_p4"
+    for key in ("house_rgb_sps", "house_rgb64_sps", "room_rgb_sps", "room_rgb64_sps"):
+        assert isinstance(report[key], float) and report[key] > 0, key
+    for tag in ("", "64"):
+        assert report[f"house{tag}_step_over_room"] == pytest.approx(
+            report[f"room_rgb{tag}_sps"] / report[f"house_rgb{tag}_sps"]
+        )
+    for key in ("house_first_reset_ms", "house_reset_optimal_ms", "house_switch_kept_ms"):
+        assert isinstance(report[key], float) and report[key] > 0, key
+    assert report["house_first_reset_ms"] > report["house_switch_kept_ms"]
+    assert isinstance(report["house_kept_mb"], float)
+
+
 def _passing(report: dict) -> dict:
     """`report` with every target's figure set to a value that meets it."""
     out = copy.deepcopy(report)
@@ -121,6 +137,7 @@ TARGET_ROWS = {
     "switch_cold_ms": "reset into a first-built scene",
     "nvec8_over_one": "mjnav vector env, 8 envs, 32 px (total)",
     "nvec8_64_over_one": "mjnav vector env, 8 envs, 16 px (total)",
+    "house64_step_over_room": "house house_p4, rgb, 16 px",
 }
 
 

@@ -278,3 +278,30 @@ def test_detector_training_can_start_from_another_detectors_weights(tmp_path, fr
         det_train.train(
             data, tmp_path / "x.pt", work=tmp_path / "x", init_from=tmp_path / "d64.pt", **kw
         )
+
+
+def test_a_detector_on_the_pretrained_efficientnet_trunk(tmp_path):
+    """``DetectorConfig(backbone="efficientnet_lite0")``: the wheel's ImageNet weights in the
+    trunk, the same outputs as the light CNN's at its own widths (stride-16 map of 112
+    channels), a file that loads back to the same rows, and no backbone for the agent's light
+    CNN."""
+    from agents.crest.model.backbones import EfficientNetLite0
+    from agents.crest.perception import DetectorConfig, DetectorNet
+
+    torch.manual_seed(0)
+    net = DetectorNet(DetectorConfig(image_size=32, backbone="efficientnet_lite0"))
+    pretrained = EfficientNetLite0(pretrained=True).state_dict()
+    for k, v in net.backbone.state_dict().items():
+        assert torch.equal(v, pretrained[k]), k
+    det = Detector(net)
+    assert det.map_shape() == (112, 2, 2)
+    rgb = np.random.default_rng(1).integers(0, 256, (2, 32, 32, 3), dtype=np.uint8)
+    rows, feats = det.predict(rgb)
+    assert rows.shape == (2, 22, 6) and feats.shape == (2, 22, det.appearance_dim)
+    back = Detector.load(det.save(tmp_path / "eff.pt"))
+    assert back.config.backbone == "efficientnet_lite0"
+    np.testing.assert_array_equal(back(rgb), rows)
+    with pytest.raises(ValueError, match="only a 'light' one loads"):
+        det.backbone_state_dict()
+    with pytest.raises(ValueError, match="backbone must be one of"):
+        DetectorConfig(backbone="resnet50")
