@@ -329,12 +329,12 @@ class NavMesh:
         """bool (nx, ny): the cells where some position might see `category` (A*'s goal).
 
         A cell counts when a target point lies within 1.5 m plus half the cell's diagonal of its
-        centre (so within 1.5 m of some position in it) and no single ray-blocking box hides that
-        point from every eye position in the cell. The shadow of a convex box seen from a point
-        is convex, so the box hides it from the whole square of eye positions when it hides it
-        from the four corners. Without the box test, a target behind a wall made every cell
-        across the wall a goal, and A* searched the whole lattice there: a house path of 31
-        actions took 40 s.
+        centre (so within 1.5 m of some position in it) and no single ray-blocking box at least
+        ``_TALL_BOX`` tall hides that point from every eye position in the cell. The shadow of a
+        convex box seen from a point is convex, so the box hides it from the whole square of eye
+        positions when it hides it from the four corners. Without the box test, a target behind a
+        wall made every cell across the wall a goal, and A* searched the whole lattice there: a
+        house path of 31 actions took 40 s.
         """
         sim = self.sim
         boxes, owner = sim.ray_blocking_boxes()
@@ -417,12 +417,11 @@ class NavMesh:
         the 0-1 shortest path, turns costing 1 and moves 0, over relaxed moves: from a cell, a
         MOVE_AHEAD at heading k may land in every cell that a 0.25 m step from any point of the
         cell can reach (two per coordinate that changes, ``_move_offsets``), if that cell is
-        relaxed-free; the goal is the heuristic field's (any cell within 1.5 m + half a cell
-        diagonal of a target point). Every real path maps onto a relaxed one with the same turns,
-        so a path from a pose needs at least this many turns, and at least the heuristic field's
-        forward steps besides: A* adds the two (``shortest_path``). Without it, a house path of
-        50 actions expanded ~120 000 states, most of them at headings that need turns the old
-        bound did not count.
+        relaxed-free; the goal is the heuristic field's (``_might_see``, any heading). Every real
+        path maps onto a relaxed one with the same turns, so a path from a pose needs at least
+        this many turns, and at least the heuristic field's forward steps besides: A* adds the
+        two (``shortest_path``), so that poses facing away from the goal rank behind the ones
+        facing it.
         """
         got = self._turns.get(category)
         if got is None:
