@@ -243,9 +243,7 @@ class NavMesh:
         got = self._points.get(category)
         if got is None:
             sim = self.sim
-            pts = [
-                p for i, p in enumerate(sim.instance_points) if sim.instance_category[i] == category
-            ]
+            pts = [sim.instance_points[i] for i in sim.instances_of(category)]
             (got,) = _frozen(np.concatenate(pts) if pts else np.zeros((0, 3)))
             self._points[category] = got
         return got
@@ -347,10 +345,8 @@ class NavMesh:
         flat_free = self.free_relaxed.ravel()
         out = np.zeros(self.nx * self.ny, dtype=bool)
         corners = np.array([(0, 0), (1, 0), (0, 1), (1, 1)], dtype=float)
-        for inst, pts in enumerate(sim.instance_points):
-            if sim.instance_category[inst] != category:
-                continue
-            for p in pts:
+        for inst in sim.instances_of(category):
+            for p in sim.instance_points[inst]:
                 d = np.hypot(self.cells[:, 0] - p[0], self.cells[:, 1] - p[1])
                 cand = np.flatnonzero((d <= reach) & flat_free & ~out)
                 if not len(cand):

@@ -11,6 +11,7 @@ from __future__ import annotations
 import atexit
 import math
 import weakref
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -49,6 +50,9 @@ from mjnav.scenes import (
 GROUP_CULLED = 5
 #: The geom groups the egocentric camera draws.
 _EGO_GROUPS = (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
+#: Metres each ray-blocking box is shrunk by on every side (``ray_blocking_boxes``), so that a
+#: segment counted as crossing one truly passes through its geom, float edges aside.
+_BLOCK_SHRINK = 1e-3
 
 #: Every simulator not yet closed: closed at interpreter exit, before the modules and
 #: dm_control's GL contexts are torn down (a script that never calls ``env.close()`` would
@@ -168,9 +172,9 @@ class Simulator:
         self.instance_points = [
             xpos[self.geom_instance == i].copy() for i in range(len(self.instance_names))
         ]
+        self._blocking: tuple[np.ndarray, np.ndarray] | None = None
         # The instances of each category, for the visibility queries that name one (a house has
         # ~200 instances, and A* asks a query per state).
-        self._blocking: tuple[np.ndarray, np.ndarray] | None = None
         self._instances_of: dict[int, list[int]] = {}
         for i, cat in enumerate(self.instance_category):
             self._instances_of.setdefault(cat, []).append(i)
@@ -241,11 +245,7 @@ class Simulator:
         eye = self.eye(pose.x, pose.y)
         fwd, right, up = camera_frame(pose.yaw_deg, pose.pitch_deg)
         found = []
-        pool = (
-            range(len(self.instance_points))
-            if category is None
-            else self._instances_of.get(category, ())
-        )
+        pool = range(len(self.instance_points)) if category is None else self.instances_of(category)
         for inst in pool:
             v = self.instance_points[inst] - eye
             mask = np.hypot(v[:, 0], v[:, 1]) <= VISIBILITY_DISTANCE
@@ -257,8 +257,13 @@ class Simulator:
                 found.append(inst)
         return found
 
-    def ray_blocking_boxes(self, shrink: float = 1e-3) -> tuple[np.ndarray, np.ndarray]:
-        """The axis-aligned box geoms that stop the visibility rays, each shrunk by `shrink`.
+    def instances_of(self, category: int) -> Sequence[int]:
+        """The target instances of `category`, in instance order (empty if it has none)."""
+        return self._instances_of.get(category, ())
+
+    def ray_blocking_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """The axis-aligned box geoms that stop the visibility rays, each shrunk by
+        ``_BLOCK_SHRINK`` on every side (computed once per simulator).
 
         Box geoms in the rays' groups, opaque (alpha > 0, their material's too) and axis-aligned
         in the world, so that their world bounding box is the geom itself: a segment through the
@@ -281,8 +286,8 @@ class Simulator:
                 & aligned
             )
             boxes = self.geom_aabb_world[keep].copy()
-            boxes[:, :3] += shrink
-            boxes[:, 3:] -= shrink
+            boxes[:, :3] += _BLOCK_SHRINK
+            boxes[:, 3:] -= _BLOCK_SHRINK
             ok = (boxes[:, 3:] > boxes[:, :3]).all(axis=1)
             self._blocking = (boxes[ok], self.geom_instance[keep][ok].copy())
         return self._blocking

@@ -99,19 +99,33 @@ def generate(
                 for i in indices if indices is not None else range(count):
                     if i >= count:
                         break
-                    _, info = env.reset(seed=_seed(split, scene, i, seed), options={"scene": scene})
-                    out.append(
-                        Episode(
-                            episode_id=f"{split}/{scene}/{i}",
-                            scene=scene,
-                            target=info["target_name"],
-                            start_pose=tuple(float(v) for v in info["pose"]),
-                            optimal_length=int(info["optimal_length"]),
-                        )
-                    )
+                    out.append(_draw(env, split, scene, i, seed))
     finally:
         env.close()
     return out
+
+
+def _draw(env: Any, split: str, scene: str, index: int, seed: int) -> Episode:
+    """Episode ``index`` of `scene` in list `split`: the env's reset from its own seed."""
+    _, info = env.reset(seed=_seed(split, scene, index, seed), options={"scene": scene})
+    return Episode(
+        episode_id=f"{split}/{scene}/{index}",
+        scene=scene,
+        target=info["target_name"],
+        start_pose=tuple(float(v) for v in info["pose"]),
+        optimal_length=int(info["optimal_length"]),
+    )
+
+
+def _house_pool(house_set: str) -> list[str]:
+    """The houses of a house list's set (``"houses:val"`` -> ``house_p0`` ...).
+
+    Raises:
+        ValueError: for another set.
+    """
+    if house_set not in HOUSE_LISTS:
+        raise ValueError(f"unknown house set {house_set!r}; valid: {list(HOUSE_LISTS)}")
+    return house_names(house_set.partition(":")[2])
 
 
 def generate_houses(
@@ -133,24 +147,14 @@ def generate_houses(
     """
     from mjnav.env import ObjectNavEnv  # local: lists load without dm_control
 
-    if house_set not in HOUSE_LISTS:
-        raise ValueError(f"unknown house set {house_set!r}; valid: {list(HOUSE_LISTS)}")
-    pool = house_names(house_set.partition(":")[2]) if houses is None else list(houses)
+    pool = _house_pool(house_set)
+    pool = pool if houses is None else list(houses)
     env = ObjectNavEnv(scenes=pool, observations=("target",), scene_cache_size=1)
-    by_house: dict[str, list[Episode]] = {}
     try:
-        for scene in pool:
-            for i in range(per_house):
-                _, info = env.reset(seed=_seed(house_set, scene, i, seed), options={"scene": scene})
-                by_house.setdefault(scene, []).append(
-                    Episode(
-                        episode_id=f"{house_set}/{scene}/{i}",
-                        scene=scene,
-                        target=info["target_name"],
-                        start_pose=tuple(float(v) for v in info["pose"]),
-                        optimal_length=int(info["optimal_length"]),
-                    )
-                )
+        by_house = {
+            scene: [_draw(env, house_set, scene, i, seed) for i in range(per_house)]
+            for scene in pool
+        }
     finally:
         env.close()
     return _index_major(by_house, pool, per_house)
@@ -174,9 +178,7 @@ def generate_houses_parallel(
     list, since each episode depends only on its own (seed, set, house, index)."""
     import multiprocessing as mp
 
-    if house_set not in HOUSE_LISTS:
-        raise ValueError(f"unknown house set {house_set!r}; valid: {list(HOUSE_LISTS)}")
-    pool = house_names(house_set.partition(":")[2])
+    pool = _house_pool(house_set)
     parts = [(house_set, pool[k::jobs], per_house, seed) for k in range(jobs)]
     with mp.get_context("spawn").Pool(jobs) as workers:
         done = workers.map(_house_part, parts)
