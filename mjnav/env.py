@@ -65,6 +65,26 @@ MIN_REACHABLE = 20
 MAX_ROOM_DRAWS = 100
 
 
+#: Python ints that are actions, and the action each one is (``step``'s fast path).
+_ACTIONS: dict[int, Action] = {a.value: a for a in Action}
+
+
+def _parse_action(action: Any) -> Action:
+    """The action that ``action`` names, or a ValueError that lists the valid ones.
+
+    ``operator.index`` takes ints, numpy integers and 0-d integer arrays, not floats or str; a
+    bool is an int to Python, but as an action it is a caller's bug.
+    """
+    try:
+        dtype = getattr(action, "dtype", None)
+        if isinstance(action, bool | np.bool_) or (dtype is not None and dtype.kind == "b"):
+            raise TypeError(action)
+        return Action(operator.index(action))
+    except (ValueError, TypeError):
+        valid = ", ".join(f"{x.value}={x.name}" for x in Action)
+        raise ValueError(f"invalid action {action!r}; valid actions: {valid}") from None
+
+
 class InvalidRoomError(ValueError):
     """A procedural room that fails the catalogue's checks (``World.problems``)."""
 
@@ -275,16 +295,9 @@ class ObjectNavEnv(gym.Env):
             raise RuntimeError(
                 "step() called before reset() or after the episode ended; call reset()"
             )
-        try:
-            # operator.index takes ints, numpy integers and 0-d integer arrays, not floats or str;
-            # a bool is an int to Python, but as an action it is a caller's bug.
-            dtype = getattr(action, "dtype", None)
-            if isinstance(action, bool | np.bool_) or (dtype is not None and dtype.kind == "b"):
-                raise TypeError(action)
-            a = Action(operator.index(action))
-        except (ValueError, TypeError):
-            valid = ", ".join(f"{x.value}={x.name}" for x in Action)
-            raise ValueError(f"invalid action {action!r}; valid actions: {valid}") from None
+        a = _ACTIONS.get(action) if type(action) is int else None  # the common case, fast
+        if a is None:
+            a = _parse_action(action)
         world, lp = self._world, self._lp
         assert lp is not None
         self._steps += 1
@@ -335,10 +348,8 @@ class ObjectNavEnv(gym.Env):
             lambda: {k: v for k, v in self._render_obs(world, lp).items() if k != "target"},
         )
         # Fresh arrays every step: a caller may keep or modify what it was given.
-        obs: dict[str, Any] = {k: v.copy() for k, v in images.items()}
-        if "target" in self.config.observations:
-            obs["target"] = self._target
-        return {k: obs[k] for k in self.config.observations}
+        target = self._target
+        return {k: target if k == "target" else images[k].copy() for k in self.config.observations}
 
     def _render_obs(self, world: World, lp: LatticePose) -> dict[str, Any]:
         return world.sensors.observe(lp.pose(), self.config.observations, self._target)

@@ -139,11 +139,29 @@ class LatticePose:
         return self.y0 + STEP * (self.y_steps + self.y_diagonals * SQRT_HALF)
 
     def key(self) -> tuple:
-        """A hashable key equal for equal poses, whatever the origin they were reached from."""
+        """A hashable key equal for equal poses, whatever the origin they were reached from.
+
+        Computed once per pose (the env's step asks for it several times: the move, visibility
+        and geodesic memos and the observation cache) and kept in the instance's ``__dict__``,
+        which a frozen dataclass allows; its eq and hash read the fields only, never this.
+        """
+        try:
+            return self.__dict__["_key"]
+        except KeyError:
+            key = self.__dict__["_key"] = self._make_key()
+            return key
+
+    def _make_key(self) -> tuple:
         ix, iy = self.x0 / STEP, self.y0 / STEP
         if ix.is_integer() and iy.is_integer():  # lattice origin: fold it into the integers
-            xs, xd, ys, yd = self.offsets()
-            return (int(ix) + xs, xd, int(iy) + ys, yd, self.yaw, self.pitch)
+            return (
+                int(ix) + self.x_steps,
+                self.x_diagonals,
+                int(iy) + self.y_steps,
+                self.y_diagonals,
+                self.yaw,
+                self.pitch,
+            )
         return (self.x0, self.y0, *self.offsets(), self.yaw, self.pitch)
 
     def offsets(self) -> tuple[int, int, int, int]:
@@ -165,13 +183,23 @@ class LatticePose:
         ``NavMesh.can_move``); a look past [-30, 60] degrees and DONE leave the pose unchanged.
         """
         if action == Action.MOVE_AHEAD:
-            moved = (a + b for a, b in zip(self.offsets(), MOVES[self.yaw], strict=True))
-            return LatticePose(self.x0, self.y0, *moved, self.yaw, self.pitch)
-        if action in _TURNS:
-            yaw = (self.yaw + _TURNS[action]) % 8
-            return LatticePose(self.x0, self.y0, *self.offsets(), yaw, self.pitch)
-        if action in _LOOKS:
-            pitch = self.pitch + _LOOKS[action]
+            dxs, dxd, dys, dyd = MOVES[self.yaw]
+            return LatticePose(
+                self.x0,
+                self.y0,
+                self.x_steps + dxs,
+                self.x_diagonals + dxd,
+                self.y_steps + dys,
+                self.y_diagonals + dyd,
+                self.yaw,
+                self.pitch,
+            )
+        turn = _TURNS.get(action)
+        if turn is not None:
+            return LatticePose(self.x0, self.y0, *self.offsets(), (self.yaw + turn) % 8, self.pitch)
+        look = _LOOKS.get(action)
+        if look is not None:
+            pitch = self.pitch + look
             return self.with_pitch(pitch) if pitch in PITCH_LEVELS else self
         return self
 

@@ -201,11 +201,13 @@ class Simulator:
     # ------------------------------------------------------------------------- geometry queries
 
     def is_free(self, x: float, y: float) -> bool:
-        """Whether the agent's disc fits at (x, y) inside the room without touching anything."""
+        """Whether the agent's disc fits at (x, y) inside the room without overlapping anything
+        (tangent is free: docs/spec.md §3)."""
         return self.scene.layout.inside(x, y) and self.path_free(x, y, x, y)
 
     def path_free(self, x0: float, y0: float, x1: float, y1: float) -> bool:
-        """Whether the disc can slide in a straight line from (x0, y0) to (x1, y1)."""
+        """Whether the disc can slide in a straight line from (x0, y0) to (x1, y1): no box comes
+        closer than the radius to the segment (exactly the radius is free, docs/spec.md §3)."""
         r = AGENT_RADIUS
         b = self.obstacles
         # Only boxes within reach of the segment's bounding box can touch the disc.

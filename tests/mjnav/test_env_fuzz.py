@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 hypothesis = pytest.importorskip("hypothesis", reason="needs the dev extra")
-from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 import mjnav  # noqa: E402
@@ -50,7 +50,10 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "default"))
 SHORT_SCENES = ["kitchen_01", "kitchen_21", "kitchen_26", "living_room_02", "living_room_22"]
 SHORT_SCENES += ["living_room_27", "bedroom_03", "bedroom_23", "bedroom_28", "bathroom_04"]
 SHORT_SCENES += ["bathroom_24", "bathroom_29"]
-SCENES = scene_names("all") if os.environ.get("HYPOTHESIS_PROFILE") == "long" else SHORT_SCENES
+ALL_SCENES = [name for split in ("train", "val", "test") for name in scene_names(split)]
+SCENES = ALL_SCENES if os.environ.get("HYPOTHESIS_PROFILE") == "long" else SHORT_SCENES
+#: How far inside the disc the side rays start (m): tangent contact is not a collision.
+TANGENT = 1e-6
 #: Heights (m) of the rays that check a move against the compiled model.
 RAY_HEIGHTS = (0.05, 0.3, 0.6, 0.9, 1.2, 1.5, AGENT_HEIGHT - 0.05)
 INFO_TYPES = {
@@ -81,7 +84,12 @@ def env():
 
 def _blocked_by_model(base, x: float, y: float, yaw_deg: float) -> bool:
     """Whether a ray from the disc's centre or its two sides, along the heading, hits a blocking
-    geom of the compiled model within the move's reach (the swept disc's rectangle and cap)."""
+    geom of the compiled model within the move's reach (the swept disc's rectangle and cap).
+
+    The side rays start a micrometre inside the disc: a disc tangent to a box is free
+    (docs/spec.md §3), and a ray along the tangent would graze the box's face. The long profile
+    found that case (bedroom_09, a move along the bed at exactly 0.2 m, distance 0.2 + 2e-16).
+    """
     sim = base.world.sim
     fwd = np.array([math.cos(math.radians(yaw_deg)), math.sin(math.radians(yaw_deg)), 0.0])
     side = np.array([-fwd[1], fwd[0], 0.0])
@@ -89,8 +97,8 @@ def _blocked_by_model(base, x: float, y: float, yaw_deg: float) -> bool:
     for z in RAY_HEIGHTS:
         for offset, reach in (
             (0.0, STEP + AGENT_RADIUS),
-            (AGENT_RADIUS, STEP),
-            (-AGENT_RADIUS, STEP),
+            (AGENT_RADIUS - TANGENT, STEP),
+            (-AGENT_RADIUS + TANGENT, STEP),
         ):
             start = np.array([x, y, z]) + offset * side
             d = mujoco.mj_ray(sim.model, sim.data, start, fwd, sim._ray_groups, 1, -1, geomid)
@@ -140,6 +148,7 @@ def plan_targets(scene: str) -> list[str]:
     return list(targets_present(plan(scene)))
 
 
+@example(seed=23051, scene="bedroom_09", target=0, actions=[0])  # tangent to the bed: free
 @given(
     seed=st.integers(0, 2**31 - 1),
     scene=st.sampled_from(SCENES),
@@ -267,3 +276,11 @@ def test_the_async_vector_env_refuses_a_bad_action_clearly():
             envs.step(np.array([0, 9]))
     finally:
         envs.close()
+
+
+def test_the_long_profile_draws_from_every_catalogue_scene():
+    """``make fuzz`` (the long profile) reads ALL_SCENES at import: it once named a split that
+    does not exist and failed at collection, unseen because the default run never built it."""
+    assert len(ALL_SCENES) == 120 and len(set(ALL_SCENES)) == 120
+    assert set(SHORT_SCENES) <= set(ALL_SCENES)
+

@@ -74,6 +74,19 @@ def test_moves_are_exact_and_keys_ignore_the_origin():
     )  # dataclass equality is exact
 
 
+def test_memoised_key_is_the_computed_key_and_leaves_equality_alone():
+    import pickle
+
+    lp = LatticePose(0.3, 0.1, x_steps=2, y_diagonals=-1, yaw=5, pitch=2)
+    fresh = LatticePose(0.3, 0.1, x_steps=2, y_diagonals=-1, yaw=5, pitch=2)
+    assert lp.key() is lp.key()  # computed once, then kept
+    assert lp.key() == fresh._make_key()
+    assert lp == fresh and hash(lp) == hash(fresh)  # one asked for its key, the other not
+    back = pickle.loads(pickle.dumps(lp))
+    assert back == lp and back.key() == lp.key()
+    assert lp.after(Action.MOVE_AHEAD).key() != lp.key()  # a new pose, a new key
+
+
 def test_at_validates_the_angles():
     lp = LatticePose.at(1.0, 2.0, 315.0, -30.0)
     assert (lp.yaw, lp.pitch) == (7, -1)

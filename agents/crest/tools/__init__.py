@@ -3,6 +3,6 @@
 ``probe_done`` (can a network learn where DONE succeeds?), ``diagnose_gradients`` (gradient at
 the transformer inputs, Residual vs standard), ``diagnose_policy`` (what a trained policy sees,
 and PPO's noise), ``curves`` (learning curves from ``log.csv``), ``table`` (eval results as a
-Markdown table), ``export`` (a shippable copy of a checkpoint) and ``benchmark`` (parameter
-counts and timings).
+Markdown table), ``export`` (a shippable copy of a checkpoint), ``benchmark`` (parameter
+counts and timings) and ``detector_boxes`` (the mAP of other ways to take a detection's box).
 """

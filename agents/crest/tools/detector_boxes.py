@@ -1,0 +1,119 @@
+"""``python -m agents.crest.tools.detector_boxes``: does the box of a detection row cost mAP?
+
+A detector row's box is the bounding box of the category's largest 8-connected region in the
+predicted label map (``agents.crest.perception.detector.rows_from_logits``); the ground truth's
+is the largest *instance's* box, also where an occluder or the 64 px raster cuts the instance in
+two (a lamp's pole). This script scores other ways of taking the box from the same logits, AP@0.5
+per category on val and test (docs/perception.md, "The box of a row"):
+
+- ``largest``: today's rows;
+- ``gap1`` / ``gap2``: regions merged across gaps of 1 / 2 pixels (the mask is dilated, labelled,
+  and the largest merged region keeps the original pixels of the category inside it);
+- ``union``: every pixel of the category.
+
+Scores are the mean softmax probability over the row's pixels, as in the detector. It prints one
+line per (split, mode), a per-category table, and the test mAP when each category takes the mode
+that is best for it on val.
+
+    python -m agents.crest.tools.detector_boxes --detector models/perception/detector64b.pt \\
+        --data runs/perception/data64
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from scipy import ndimage
+
+#: The ways of taking a row's region, in the order they are printed.
+MODES: tuple[str, ...] = ("largest", "gap1", "gap2", "union")
+_EIGHT = np.ones((3, 3), dtype=bool)
+
+
+def region(mask: np.ndarray, mode: str) -> np.ndarray:
+    """The pixels of a category's row under ``mode`` (``MODES``), from its bool mask [H, W]."""
+    if mode == "union":
+        return mask
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {list(MODES)}, got {mode!r}")
+    gap = 0 if mode == "largest" else int(mode.removeprefix("gap"))
+    grown = ndimage.binary_dilation(mask, structure=_EIGHT, iterations=gap) if gap else mask
+    comps, k = ndimage.label(grown, structure=_EIGHT)
+    counts = np.bincount(comps[mask], minlength=k + 1)[1:]  # the category's own pixels only
+    return (comps == int(np.argmax(counts)) + 1) & mask
+
+
+def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
+    """Rows [N, C, 6] (score, box, area) from full-resolution logits [N, C + 1, H, W]."""
+    n, c1, h, w = logits.shape
+    label = logits.argmax(1).numpy()
+    probs = logits.softmax(1).numpy()
+    out = np.zeros((n, c1 - 1, 6), np.float32)
+    for i in range(n):
+        for cat in np.unique(label[i]):
+            if cat == c1 - 1:  # background
+                continue
+            px = region(label[i] == cat, mode)
+            ys, xs = np.nonzero(px)
+            out[i, cat] = (
+                probs[i, cat][px].mean(),
+                xs.min() / w,
+                ys.min() / h,
+                (xs.max() + 1) / w,
+                (ys.max() + 1) / h,
+                len(ys) / (h * w),
+            )
+    return out
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """CLI (see the module docstring)."""
+    from agents.crest.perception import dataset
+    from agents.crest.perception.detector import Detector
+    from agents.crest.perception.evaluate import average_precision, objectnav_rates
+    from mjnav.catalog import CATEGORIES
+
+    p = argparse.ArgumentParser(
+        prog="python -m agents.crest.tools.detector_boxes", description=__doc__.split("\n")[0]
+    )
+    p.add_argument("--detector", default="models/perception/detector64b.pt")
+    p.add_argument("--data", default="runs/perception/data64", help="folder of val.npz, test.npz")
+    p.add_argument("--threads", type=int, default=2)
+    args = p.parse_args(argv)
+    torch.set_num_threads(args.threads)
+    det = Detector.load(args.detector)
+    ap: dict[tuple[str, str], dict[int, float]] = {}
+    for split in ("val", "test"):
+        data = dataset.load(Path(args.data) / f"{split}.npz")
+        logits = torch.cat(
+            [det._forward(data["rgb"][i : i + 256])[0] for i in range(0, len(data["rgb"]), 256)]
+        )
+        for mode in MODES:
+            r = rows(logits, mode)
+            m, ap[split, mode] = average_precision(r, data["detections"], int(data["size"]))
+            rates = objectnav_rates(r, data["visible"], data["segmentation"], det.score_threshold)
+            print(
+                f"{split} {mode}: mAP@0.5 {m:.3f}, recall at 1.5 m "
+                f"{rates['recall_at_success']:.3f}, false-detection rate "
+                f"{rates['false_detection_rate']:.4f}",
+                flush=True,
+            )
+    print("\n| category | " + " | ".join(f"{s} {m}" for s in ("val", "test") for m in MODES) + " |")
+    print("|---|" + "---:|" * (2 * len(MODES)))
+    best: dict[int, str] = {}
+    for k in sorted(ap["test", "largest"]):
+        val = [ap["val", m].get(k, float("nan")) for m in MODES]
+        best[k] = MODES[int(np.nanargmax(val))] if not np.isnan(val).all() else "largest"
+        cells = [ap[s, m].get(k, float("nan")) for s in ("val", "test") for m in MODES]
+        print(f"| {CATEGORIES[k]} | " + " | ".join(f"{v:.3f}" for v in cells) + " |")
+    chosen = np.mean([ap["test", best[k]][k] for k in best])
+    print(f"\ntest mAP@0.5, each category's mode chosen on val: {chosen:.3f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
