@@ -199,10 +199,13 @@ def test_a_pickled_stream_env_goes_on_in_the_same_room():
         env.close()
 
 
-def test_the_trainer_refuses_a_stream_and_takes_procedural_names():
+def test_the_trainer_takes_a_stream_unpinned_and_procedural_names():
+    """(Training on the stream: tests/agents/crest/rl/test_train.py.)"""
     pytest.importorskip("torch")
     from agents.crest.rl.presets import TrainConfig
 
-    with pytest.raises(ValueError, match="which the trainer does not take yet"):
-        TrainConfig(scenes="procedural")
-    assert TrainConfig(scenes="kitchen_p1,bedroom_p2").scenes == ("kitchen_p1", "bedroom_p2")
+    assert TrainConfig(scenes="procedural").is_stream
+    with pytest.raises(ValueError, match="add --pin-scenes false"):
+        TrainConfig(scenes="procedural:kitchen", pin_scenes=True)
+    named = TrainConfig(scenes="kitchen_p1,bedroom_p2")
+    assert named.scenes == ("kitchen_p1", "bedroom_p2") and not named.is_stream

@@ -69,6 +69,7 @@ def _make_env(
     perception_sha256: str | None = None,
     perception_cache_mb: int = 0,
     perception_map: bool = False,
+    procedural_episodes: int = 1,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
 
@@ -77,9 +78,11 @@ def _make_env(
     With ``pin`` (the number of envs) env ``index`` trains on ``scenes[index::pin]`` only and
     keeps all of them compiled (``TrainConfig.pin_scenes``). ``perception_cache_mb`` > 0 shares
     a ``PoseCache`` of that many MB between the process's envs; ``perception_map`` adds the
-    detector's backbone map (``shares_backbone_map``).
+    detector's backbone map (``shares_backbone_map``). ``scenes`` may be a stream's name
+    (``"procedural"``): the env then draws a new room every ``procedural_episodes`` episodes.
     """
-    if pin and len(scenes) > pin:
+    stream = isinstance(scenes, str)
+    if pin and not stream and len(scenes) > pin:
         scenes = list(scenes)[index % pin :: pin]
         cache = len(scenes)
     # (A worker process ignores SIGINT: mjnav.vector's worker sets that up.)
@@ -97,6 +100,7 @@ def _make_env(
         distance_every_step=False,  # nor DTS: saves a ray cast and a geodesic per step
         scene_cache_size=cache,
         disable_env_checker=True,
+        **({"procedural_episodes": procedural_episodes} if stream else {}),
     )
     if learned:
         from agents.crest.perception.wrapper import LearnedDetections
@@ -135,7 +139,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         sha = file_sha256(path)
     fn = functools.partial(
         _make_env,
-        list(scene_names),
+        cfg.scenes if cfg.is_stream else list(scene_names),
         cfg.render_size,
         cfg.max_episode_steps,
         cache,
@@ -144,6 +148,7 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         perception_sha256=sha,
         perception_cache_mb=cfg.perception_cache_mb,
         perception_map=share,
+        procedural_episodes=cfg.procedural_episodes,
     )
     space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)

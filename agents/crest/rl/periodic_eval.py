@@ -28,6 +28,7 @@ class PeriodicEval:
     def __init__(self, cfg: TrainConfig, detector: Any, targets: TargetWatch) -> None:
         self.cfg, self.detector, self.targets = cfg, detector, targets
         self._env: Any = None
+        self._stream_env: Any = None
         self._episodes: list[Any] | None = None
 
     def env(self) -> Any:
@@ -51,12 +52,25 @@ class PeriodicEval:
         self.targets.add_val(records)
         return summarize(records)
 
-    def record(self, rr: Any, policy: Any, *, step: int, seed: int, scene: str) -> None:
-        """Record one greedy episode in ``scene`` to the run's ``TrainingLogger``."""
-        rr.record_episode(
-            self.env(), self.agent(policy), step=step, seed=seed, options={"scene": scene}
-        )
+    def record(self, rr: Any, policy: Any, *, step: int, seed: int, scene: str | None) -> None:
+        """Record one greedy episode in ``scene`` to the run's ``TrainingLogger``; with None, in
+        a room that the run's stream (``cfg.scenes``) draws from ``seed``."""
+        if scene is None:
+            env, options = self.stream_env(), None
+        else:
+            env, options = self.env(), {"scene": scene}
+        rr.record_episode(env, self.agent(policy), step=step, seed=seed, options=options)
+
+    def stream_env(self) -> Any:
+        """An env on the run's stream of new rooms, for its recordings (made on first use)."""
+        if self._stream_env is None:
+            keys = OBSERVATIONS if self.detector is None else ("rgb", "target")
+            self._stream_env = make_eval_env(
+                keys, self.cfg.render_size, self.cfg.eval_max_steps, scenes=self.cfg.scenes
+            )
+        return self._stream_env
 
     def close(self) -> None:
-        if self._env is not None:
-            self._env.close()
+        for env in (self._env, self._stream_env):
+            if env is not None:
+                env.close()

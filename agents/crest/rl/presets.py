@@ -59,7 +59,14 @@ class TrainConfig:
         metadata={"help": "CrestConfig overrides (CLI: --model KEY=VALUE, repeatable)"},
     )
     scenes: str | tuple[str, ...] = option(
-        "train", "training scenes: a split or comma-separated names"
+        "train",
+        "training scenes: a split, comma-separated names, or a stream of new rooms "
+        "('procedural', 'procedural:KIND', 'houses'; needs --pin-scenes false)",
+    )
+    procedural_episodes: int = option(
+        4,
+        "on a stream of new rooms: episodes each env plays in a room before it draws the next "
+        "(a new room costs ~200 ms to build, half a 50-step training episode here)",
     )
     render_size: int = option(224, "egocentric image side in pixels")
     pin_scenes: bool = option(
@@ -147,6 +154,12 @@ class TrainConfig:
     )
     device: str = option("auto", "auto (cuda when available), cpu or cuda")
 
+    @property
+    def is_stream(self) -> bool:
+        """Whether ``scenes`` is a stream of new rooms (``mjnav.catalog.stream_kinds``): each
+        env draws its rooms at reset from its own seed, never a catalogue scene."""
+        return isinstance(self.scenes, str) and stream_kinds(self.scenes) is not None
+
     def __post_init__(self) -> None:
         """Validate the fields and normalise ``scenes``."""
         if self.variant not in VARIANTS:
@@ -161,11 +174,10 @@ class TrainConfig:
                 raise ValueError("scenes must not be empty")
         elif "," in scenes:
             scenes = tuple(s.strip() for s in scenes.split(",") if s.strip())
-        elif stream_kinds(scenes) is not None:
+        elif stream_kinds(scenes) is not None and self.pin_scenes:
             raise ValueError(
-                f"scenes {scenes!r} is a stream of procedural rooms, which the trainer does not "
-                "take yet (its envs are pinned to named scenes): give a split, or names of "
-                "catalogue or procedural rooms (e.g. 'kitchen_p1,bedroom_p2')"
+                f"scenes {scenes!r} is a stream of new rooms, and pin_scenes (on in the cpu "
+                "preset) keeps a fixed list of named scenes compiled: add --pin-scenes false"
             )
         object.__setattr__(self, "scenes", scenes)
         object.__setattr__(self, "model", dict(self.model))
@@ -185,6 +197,7 @@ class TrainConfig:
             "minibatches",
             "log_every",
             "envs_per_worker",
+            "procedural_episodes",
         ):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < 1:

@@ -82,7 +82,9 @@ class Trainer:
         self._resumed = doc is not None
         if cfg.torch_threads:
             torch.set_num_threads(cfg.torch_threads)
-        self.scene_names = resolve_scenes(cfg.scenes)
+        #: The training scenes; a stream of new rooms is its one name ("procedural"), which the
+        #: envs and the recordings draw from.
+        self.scene_names = (cfg.scenes,) if cfg.is_stream else resolve_scenes(cfg.scenes)
         # A learned detector (cfg.perception a path) runs inside the env workers; this copy
         # serves the periodic eval and the recordings, and its hash goes into checkpoints.
         saved_sha = None if doc is None else doc.get("env", {}).get("perception_sha256")
@@ -196,9 +198,14 @@ class Trainer:
         return row
 
     def record(self, logs: TrainLogs) -> None:
-        """Record one greedy episode to ``train.rrd`` (a training scene, in turn)."""
+        """Record one greedy episode to ``train.rrd`` (a training scene, in turn; on a stream, a
+        room the stream draws from the update's index)."""
         if logs.rr is not None:
-            scene = self.scene_names[self.update_idx % len(self.scene_names)]
+            scene = (
+                None
+                if self.cfg.is_stream
+                else self.scene_names[self.update_idx % len(self.scene_names)]
+            )
             self.evals.record(
                 logs.rr, self.policy, step=self.step, seed=self.update_idx, scene=scene
             )
@@ -232,7 +239,10 @@ class Trainer:
         """Train until the budget is used (or Ctrl-C / SIGTERM); returns the exit status."""
         cfg = self.cfg
         logs, bar = self._open_outputs()
+        # SIGINT too: a run started in the background by a script (`nohup ... &`) inherits
+        # SIGINT ignored, and Python then raises no KeyboardInterrupt for `kill -INT`.
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        old_int = signal.signal(signal.SIGINT, _raise_interrupt)
         N, world = cfg.num_envs, self.dist.world
         batch = cfg.rollout_steps * N * world
         status, env_sps, steps0 = 0, None, self.step
@@ -306,6 +316,7 @@ class Trainer:
             self._say(f"\ninterrupted at step {self.step}: saved {path} (continue with --resume)")
         finally:
             signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGINT, old_int)
             self._close(logs, bar)
         self._report(status, env_sps, steps0, t_start)
         return status

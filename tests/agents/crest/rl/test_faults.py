@@ -16,6 +16,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -105,7 +106,7 @@ def test_a_resume_tidies_what_a_killed_part_left_and_chains_its_recordings(tmp_p
     assert ckpt.load(out / "last.pt")["run_id"] == run_id
 
 
-def _start(out: Path, resume: bool, total: int) -> subprocess.Popen:
+def _start(out: Path, resume: bool, total: int, **popen: Any) -> subprocess.Popen:
     env = {**os.environ, "PYTHONPATH": str(REPO), "OMP_NUM_THREADS": "1", "MJNAV_CACHE_DIR": ""}
     argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", str(total)]
     argv += ["--resume"] if resume else []
@@ -116,7 +117,26 @@ def _start(out: Path, resume: bool, total: int) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        **popen,
     )
+
+
+def test_sigint_stops_a_run_started_with_sigint_ignored(tmp_path):
+    """A script's background job (`nohup python -m agents.crest.train ... &`) starts with SIGINT
+    ignored, so Python raises no KeyboardInterrupt; the trainer installs its own handler, and
+    `kill -INT` saves `last.pt` and exits 130 as Ctrl-C does."""
+    out = tmp_path / "run"
+    ignore = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731
+    proc = _start(out, resume=False, total=10**6, preexec_fn=ignore)
+    try:
+        _wait_for_updates(proc, out)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        proc.kill()
+    assert proc.returncode == 130, err
+    assert "interrupted at step" in err and "--resume" in err
+    assert ckpt.load(out / "last.pt")["step"] > 0
 
 
 def _wait_for_updates(proc: subprocess.Popen, out: Path, timeout: float = 120.0) -> None:

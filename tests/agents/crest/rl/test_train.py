@@ -343,3 +343,31 @@ def test_exported_checkpoint_evaluates_but_does_not_resume(tmp_path, capsys):
     meta = ckpt.load(tmp_path / "cli.pt")["meta"]
     assert meta["step"] == 16 and meta["note"] == "n" and meta["commit"]
     assert export.main([str(tmp_path / "nope.pt"), str(tmp_path / "x.pt")]) == 2
+
+
+def test_training_on_a_stream_of_new_rooms(tmp_path, monkeypatch):
+    """``--scenes procedural:bathroom``: every env draws procedural rooms from its own seed (never
+    a catalogue room), keeps each for ``procedural_episodes`` episodes, and the recording comes
+    from the stream too; pinning a stream is refused, naming the flag."""
+    from mjnav.catalog import is_procedural
+    from mjnav.env import ObjectNavEnv
+
+    built: list[str] = []
+    real = ObjectNavEnv._make_world
+    monkeypatch.setattr(
+        ObjectNavEnv, "_make_world", lambda self, name: built.append(name) or real(self, name)
+    )
+    argv = [a for a in TINY_TRAIN_ARGV]
+    argv[argv.index("--scenes") + 1] = "procedural:bathroom"
+    argv[argv.index("--record-every") + 1] = "2"
+    out = tmp_path / "run"
+    code = train.main(
+        [*argv, "--out", str(out), "--total-steps", "64", "--procedural-episodes", "2"]
+    )
+    assert code == 0
+    assert built and all(is_procedural(n) and n.startswith("bathroom_p") for n in built), built
+    assert len(set(built)) >= 3  # two envs, several rooms each (12-step episodes, 2 per room)
+    assert ckpt.load(out / "last.pt")["env"]["scenes"] == ["procedural:bathroom"]
+    assert (out / "train.rrd").stat().st_size > 0
+    with pytest.raises(ValueError, match="--pin-scenes false"):
+        presets.TrainConfig(scenes="procedural", pin_scenes=True)
