@@ -51,7 +51,10 @@ SHORT_SCENES = ["kitchen_01", "kitchen_21", "kitchen_26", "living_room_02", "liv
 SHORT_SCENES += ["living_room_27", "bedroom_03", "bedroom_23", "bedroom_28", "bathroom_04"]
 SHORT_SCENES += ["bathroom_24", "bathroom_29"]
 ALL_SCENES = [name for split in ("train", "val", "test") for name in scene_names(split)]
-SCENES = ALL_SCENES if os.environ.get("HYPOTHESIS_PROFILE") == "long" else SHORT_SCENES
+LONG = os.environ.get("HYPOTHESIS_PROFILE") == "long"
+SCENES = ALL_SCENES if LONG else SHORT_SCENES
+#: Examples of the async vector env test: each costs up to ~1 s of pipes and worker steps.
+VECTOR_EXAMPLES = 2_000 if LONG else 6
 #: How far inside the disc the side rays start (m): tangent contact is not a collision.
 TANGENT = 1e-6
 #: Heights (m) of the rays that check a move against the compiled model.
@@ -246,7 +249,7 @@ def vec_env():
     envs.close()
 
 
-@settings(max_examples=6)
+@settings(max_examples=VECTOR_EXAMPLES)
 @given(seed=st.integers(0, 2**20), actions=actions_st)
 def test_the_async_vector_env_keeps_them_too(vec_env, seed, actions):
     obs, _ = vec_env.reset(seed=seed)
@@ -283,4 +286,3 @@ def test_the_long_profile_draws_from_every_catalogue_scene():
     does not exist and failed at collection, unseen because the default run never built it."""
     assert len(ALL_SCENES) == 120 and len(set(ALL_SCENES)) == 120
     assert set(SHORT_SCENES) <= set(ALL_SCENES)
-

@@ -71,7 +71,10 @@ def test_result_files_of_the_docs_tables_name_the_shipped_weights():
     assert len(files) >= 8
     rows = [table.load_row(str(path))[1] for path in files]
     for path, result in zip(files, rows, strict=True):
-        assert result["episodes"] == 1000 and len(result["records"]) == 1000, path.name
+        assert result["episodes"] == len(result["records"]), path.name
+        # Room rows are the whole list; house rows (issue 31) its first 200 episodes.
+        whole = 200 if str(result["split"]).startswith("houses:") else 1000
+        assert result["episodes"] == whole, path.name
         named = str(result.get("checkpoint") or "")
         if named.startswith("models/") and (ROOT / named).is_file():
             ckpt_path = ROOT / named
