@@ -24,13 +24,17 @@ from typing import Any
 
 import gymnasium as gym
 
-from mjnav.catalog import kind_of, resolve_scenes
+from mjnav.catalog import kind_of, resolve_scenes, stream_kinds
 from mjnav.episodes.lists import HOUSE_LISTS, generate, load
 from mjnav.episodes.runner import run_episodes, spread
 from mjnav.fileio import atomic_write
 
 #: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
 TRAIN_SAMPLE_SEED = 7
+
+
+def _as_list(scenes: Sequence[str] | str) -> list[str]:
+    return [scenes] if isinstance(scenes, str) else list(scenes)
 
 
 def episode_list(
@@ -47,6 +51,13 @@ def episode_list(
         if not train_scenes:
             raise ValueError(
                 "split 'train' needs the training scenes (from the checkpoint or --scenes)"
+            )
+        streams = [s for s in _as_list(train_scenes) if stream_kinds(s) is not None]
+        if streams:
+            raise ValueError(
+                f"the training scenes are a stream of new rooms ({streams[0]!r}): no fixed train "
+                "list comes from it; score on val or test, or give --scenes with named rooms "
+                "(e.g. kitchen_p1,bedroom_p2)"
             )
         names = resolve_scenes(
             list(train_scenes) if not isinstance(train_scenes, str) else train_scenes

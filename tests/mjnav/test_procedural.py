@@ -209,3 +209,14 @@ def test_the_trainer_takes_a_stream_unpinned_and_procedural_names():
         TrainConfig(scenes="procedural:kitchen", pin_scenes=True)
     named = TrainConfig(scenes="kitchen_p1,bedroom_p2")
     assert named.scenes == ("kitchen_p1", "bedroom_p2") and not named.is_stream
+
+
+def test_a_stream_gives_no_train_list_and_says_so():
+    """A checkpoint trained on a stream records its name as its scenes; ``--split train`` then
+    says why there is no list instead of calling the stream an unknown scene."""
+    from mjnav.episodes.scoring import episode_list
+
+    for scenes in (["procedural:bathroom"], "procedural", ["houses"]):
+        with pytest.raises(ValueError, match=r"stream of new rooms .* score on val or test"):
+            episode_list("train", 8, train_scenes=scenes)
+    assert len(episode_list("train", 4, train_scenes=["kitchen_01"])) == 4

@@ -7,8 +7,8 @@ two (a lamp's pole). This script scores other ways of taking the box from the sa
 per category on val and test (docs/perception.md, "The box of a row"):
 
 - ``largest``: today's rows;
-- ``gap1`` / ``gap2``: regions merged across gaps of 1 / 2 pixels (the mask is dilated, labelled,
-  and the largest merged region keeps the original pixels of the category inside it);
+- ``gap1`` / ``gap2``: regions merged across gaps of up to 2 / 4 pixels (the mask is dilated by
+  1 / 2 pixels, labelled, and the largest merged region keeps the category's own pixels in it);
 - ``union``: every pixel of the category.
 
 Scores are the mean softmax probability over the row's pixels, as in the detector. It prints one

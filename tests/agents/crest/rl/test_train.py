@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 import os
@@ -346,28 +347,37 @@ def test_exported_checkpoint_evaluates_but_does_not_resume(tmp_path, capsys):
 
 
 def test_training_on_a_stream_of_new_rooms(tmp_path, monkeypatch):
-    """``--scenes procedural:bathroom``: every env draws procedural rooms from its own seed (never
-    a catalogue room), keeps each for ``procedural_episodes`` episodes, and the recording comes
-    from the stream too; pinning a stream is refused, naming the flag."""
+    """``--scenes procedural:bathroom``: every training env draws procedural rooms from its own
+    seed (never a catalogue room) and keeps each for ``procedural_episodes`` episodes; the
+    recordings come from the stream too; pinning a stream is refused, naming the flag."""
     from mjnav.catalog import is_procedural
     from mjnav.env import ObjectNavEnv
 
-    built: list[str] = []
-    real = ObjectNavEnv._make_world
-    monkeypatch.setattr(
-        ObjectNavEnv, "_make_world", lambda self, name: built.append(name) or real(self, name)
-    )
+    resets: list[tuple[int, int, str]] = []  # (env, its procedural_episodes, room) per reset
+    real = ObjectNavEnv.reset
+
+    def reset(self, *a, **k):
+        out = real(self, *a, **k)
+        resets.append((id(self), self.config.procedural_episodes, out[1]["scene"]))
+        return out
+
+    monkeypatch.setattr(ObjectNavEnv, "reset", reset)
     argv = [a for a in TINY_TRAIN_ARGV]
     argv[argv.index("--scenes") + 1] = "procedural:bathroom"
     argv[argv.index("--record-every") + 1] = "2"
     out = tmp_path / "run"
     code = train.main(
-        [*argv, "--out", str(out), "--total-steps", "64", "--procedural-episodes", "2"]
+        [*argv, "--out", str(out), "--total-steps", "96", "--procedural-episodes", "2"]
     )
     assert code == 0
-    assert built and all(is_procedural(n) and n.startswith("bathroom_p") for n in built), built
-    assert len(set(built)) >= 3  # two envs, several rooms each (12-step episodes, 2 per room)
+    assert resets and all(is_procedural(r) and r.startswith("bathroom_p") for *_, r in resets)
+    training = [(e, r) for e, n, r in resets if n == 2]  # the recorder's env keeps the default
+    recorded = [r for _, n, r in resets if n == 1]
+    assert recorded and len({e for e, _ in training}) == 2  # both training envs
+    for env in {e for e, _ in training}:
+        rooms = [r for e, r in training if e == env]
+        runs = [len(list(g)) for _, g in itertools.groupby(rooms)]
+        assert len(runs) >= 2 and all(n == 2 for n in runs[:-1]), rooms  # 2 episodes a room
     assert ckpt.load(out / "last.pt")["env"]["scenes"] == ["procedural:bathroom"]
-    assert (out / "train.rrd").stat().st_size > 0
     with pytest.raises(ValueError, match="--pin-scenes false"):
         presets.TrainConfig(scenes="procedural", pin_scenes=True)

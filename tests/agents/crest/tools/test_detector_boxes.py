@@ -25,5 +25,9 @@ def test_gaps_merge_a_split_instance_and_union_takes_every_pixel():
     assert region(mask, "gap1").sum() == 18  # shade and pole, not the far pixel
     assert region(mask, "gap1")[10, 10] == np.False_
     assert region(mask, "union").sum() == 19
+    wide = np.zeros((5, 12), bool)
+    wide[2, 0:3] = wide[2, 6:9] = True  # two pieces 3 pixels apart
+    assert region(wide, "gap1").sum() == 3  # dilated by 1: merges gaps of up to 2 pixels
+    assert region(wide, "gap2").sum() == 6  # dilated by 2: up to 4
     with pytest.raises(ValueError, match="mode must be one of"):
         region(mask, "gap")
