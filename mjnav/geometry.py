@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 
@@ -302,3 +302,180 @@ def spheres_screen_rect(
     if c1 <= c0 or r1 <= r0:
         return None
     return (c0, r0, c1 - c0, r1 - r0)
+
+
+# ----------------------------------------------------------------------------- doorways
+
+#: An arc of headings in the floor plane, ``(centre, half width)`` in radians; a half width of
+#: pi or more is every heading (``EVERY_HEADING``).
+Arc = tuple[float, float]
+EVERY_HEADING: Arc = (0.0, math.pi)
+#: Slack (metres, radians) that keeps the tests below conservative against float rounding.
+_SLACK = 1e-9
+
+
+def _wrap(angle):
+    """Angles (a float or an array) in [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def arc_intersection(a: Arc, b: Arc) -> Arc | None:
+    """The headings in both arcs, or None when they share none. Each arc spans less than pi or
+    is every heading, so two arcs meet in one piece at most."""
+    if a[1] >= math.pi:
+        return b
+    if b[1] >= math.pi:
+        return a
+    c = a[0] + _wrap(b[0] - a[0])  # b's centre next to a's
+    lo, hi = max(a[0] - a[1], c - b[1]), min(a[0] + a[1], c + b[1])
+    if lo > hi + _SLACK:
+        return None
+    return ((lo + hi) / 2.0, max(hi - lo, 0.0) / 2.0 + _SLACK)
+
+
+def rect_arc(eye: Sequence[float], rect: Sequence[float]) -> Arc:
+    """The headings from floor point `eye` that pass through floor box `rect`: every heading
+    from a point in it; seen from outside, a box spans less than pi around the heading to its
+    centre, between the extreme headings of its corners."""
+    ex, ey = eye[0], eye[1]
+    x0, y0, x1, y1 = rect
+    if x0 - _SLACK <= ex <= x1 + _SLACK and y0 - _SLACK <= ey <= y1 + _SLACK:
+        return EVERY_HEADING
+    centre = math.atan2((y0 + y1) / 2.0 - ey, (x0 + x1) / 2.0 - ex)
+    offsets = [_wrap(math.atan2(y - ey, x - ex) - centre) for x in (x0, x1) for y in (y0, y1)]
+    lo, hi = min(offsets), max(offsets)
+    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK)
+
+
+def discs_in_arcs(
+    eye: np.ndarray, centres: np.ndarray, radii: np.ndarray, arcs: np.ndarray
+) -> np.ndarray:
+    """Which floor discs (centres (N, 2), radii (N,)) a line from floor point `eye` with a
+    heading in which arc (rows of (A, 2) centre, half width) can pass through: (N, A).
+
+    A disc at distance d spans the half angle asin(r / d) around its heading; it meets an arc
+    of half width h when the angle between the two headings is at most their sum, i.e. when
+    ``dx cos c + dy sin c >= sqrt(d^2 - r^2) cos h - r sin h`` (the cosines of both sides,
+    times d; both half widths are below pi / 2, so their sum is below pi). A disc that holds
+    the eye, or an arc of every heading, meets everything.
+    """
+    dx, dy = centres[:, 0] - float(eye[0]), centres[:, 1] - float(eye[1])
+    tangent = np.sqrt(np.maximum(dx * dx + dy * dy - radii * radii, 0.0))
+    c, h = arcs[:, 0], arcs[:, 1]
+    along = dx[:, None] * np.cos(c) + dy[:, None] * np.sin(c)
+    bound = tangent[:, None] * np.cos(h) - radii[:, None] * np.sin(h)
+    meet = along >= bound - _SLACK
+    meet |= (h >= math.pi)[None, :] | (tangent <= _SLACK)[:, None]
+    return meet
+
+
+def view_arc(xmat: np.ndarray, tan_half: float) -> Arc:
+    """The headings (floor-plane directions) of the rays in a square pinhole's view; ``xmat``
+    and ``tan_half`` as in ``spheres_in_view``. Every heading when the view holds the vertical
+    (a horizon of 45 degrees or more at a 90 degree field of view).
+
+    The view is the cone of its four corner rays; a cone that holds neither vertical direction
+    projects onto the floor plane as the fan between its extreme corner headings.
+    """
+    (rx, ux, bx), (ry, uy, by), (rz, uz, bz) = np.asarray(xmat, dtype=float).reshape(3, 3).tolist()
+    fx, fy, fz = -bx, -by, -bz  # MuJoCo's third column points backward
+    t = tan_half
+    for z in (fz, -fz):  # straight up, straight down
+        if z > 0 and abs(rz) <= t * z + _SLACK and abs(uz) <= t * z + _SLACK:
+            return EVERY_HEADING
+    centre = math.atan2(fy, fx)
+    offsets = [
+        _wrap(math.atan2(fy + t * (a * ry + b * uy), fx + t * (a * rx + b * ux)) - centre)
+        for a in (-1.0, 1.0)
+        for b in (-1.0, 1.0)
+    ]
+    lo, hi = min(offsets), max(offsets)
+    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK)
+
+
+def boxes_meet(boxes: np.ndarray, rects: np.ndarray, pad: float = 0.0) -> np.ndarray:
+    """Which floor boxes (N, 4) meet which rectangles (R, 4), closed and grown by `pad`: (N, R)."""
+    return (
+        (boxes[:, None, 0] <= rects[None, :, 2] + pad)
+        & (boxes[:, None, 2] >= rects[None, :, 0] - pad)
+        & (boxes[:, None, 1] <= rects[None, :, 3] + pad)
+        & (boxes[:, None, 3] >= rects[None, :, 1] - pad)
+    )
+
+
+class Doorways:
+    """What an eye in a house can see of each room: its own rooms in every heading of the view,
+    and another room along the headings of a straight line through a doorway in every wall on
+    the way (portal visibility, as game engines cull rooms).
+
+    Rooms are the cells of a house on the lines between them, walled on those lines floor to
+    ceiling except at the doorways; a doorway is the floor box of its gap through the wall and
+    joins the two cells it overlaps. A line of sight into another room crosses a doorway at every
+    wall between, so its heading lies in the arc of each of them; a room is seen, if at all,
+    along the headings that a chain of doorways from the eye's room leaves open. Conservative:
+    furniture may hide what this counts as seen.
+
+    Args:
+        rooms: (R, 4) room cells.
+        doorways: (D, 4) doorway boxes; each must overlap exactly two cells.
+    """
+
+    def __init__(self, rooms: np.ndarray, doorways: np.ndarray):
+        self.rooms = np.asarray(rooms, dtype=float).reshape(-1, 4)
+        self.doorways = np.asarray(doorways, dtype=float).reshape(-1, 4)
+        #: Per room, the (doorway, room beyond) pairs.
+        self.links: list[list[tuple[int, int]]] = [[] for _ in self.rooms]
+        r = self.rooms
+        for d, (x0, y0, x1, y1) in enumerate(self.doorways):
+            wide = np.clip(np.minimum(x1, r[:, 2]) - np.maximum(x0, r[:, 0]), 0, None)
+            deep = np.clip(np.minimum(y1, r[:, 3]) - np.maximum(y0, r[:, 1]), 0, None)
+            joined = np.flatnonzero(wide * deep > 1e-9)
+            if len(joined) != 2:
+                raise ValueError(
+                    f"doorway {d} {self.doorways[d].tolist()} overlaps {len(joined)} rooms; a "
+                    "doorway joins exactly two"
+                )
+            a, b = (int(k) for k in joined)
+            self.links[a].append((d, b))
+            self.links[b].append((d, a))
+        self._cells = self.rooms.tolist()
+        self._doors = self.doorways.tolist()
+
+    def rooms_of(self, eye: np.ndarray) -> list[int]:
+        """The rooms whose closed cell holds floor point `eye` (two or more on a line between)."""
+        ex, ey = float(eye[0]), float(eye[1])
+        return [
+            k
+            for k, (x0, y0, x1, y1) in enumerate(self._cells)
+            if x0 - _SLACK <= ex <= x1 + _SLACK and y0 - _SLACK <= ey <= y1 + _SLACK
+        ]
+
+    def sight_arcs(
+        self, eye: np.ndarray, view: Arc = EVERY_HEADING
+    ) -> tuple[list[int], list[list[Arc]]] | None:
+        """The eye's rooms and, per room, the arcs of headings along which lines of sight from
+        floor point `eye` within `view` reach into it: ``[view]`` for the eye's own rooms, one
+        arc per open chain of doorways for the others, none for a room out of sight. None when
+        `eye` lies in no room (nothing can be ruled out)."""
+        start = self.rooms_of(eye)
+        if not start:
+            return None
+        out: list[list[Arc]] = [[] for _ in self.rooms]
+        for k in start:
+            out[k].append(view)
+        xy = (float(eye[0]), float(eye[1]))
+        doors: dict[int, Arc] = {}  # the arcs of the doorways the search reaches
+        stack = [(k, view, 1 << k) for k in start]
+        while stack:
+            room, arc, path = stack.pop()
+            for d, other in self.links[room]:
+                if path >> other & 1:
+                    continue  # a straight line enters a convex room once
+                door = doors.get(d)
+                if door is None:
+                    door = doors[d] = rect_arc(xy, self._doors[d])
+                through = arc_intersection(arc, door)
+                if through is not None:
+                    out[other].append(through)
+                    stack.append((other, through, path | 1 << other))
+        return start, out

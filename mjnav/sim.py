@@ -27,14 +27,27 @@ from mjnav._gl import (
 )
 from mjnav.catalog import CATEGORY_INDEX
 from mjnav.geometry import (
+    Arc,
+    Doorways,
+    boxes_meet,
     camera_frame,
     camera_xmat,
+    discs_in_arcs,
     lattice_points,
     segment_box_distance,
     spheres_in_view,
     spheres_screen_rect,
+    view_arc,
 )
-from mjnav.rules import AGENT_HEIGHT, AGENT_RADIUS, EYE_HEIGHT, STEP, VISIBILITY_DISTANCE, Pose
+from mjnav.rules import (
+    AGENT_HEIGHT,
+    AGENT_RADIUS,
+    EYE_HEIGHT,
+    FOV_Y_DEG,
+    STEP,
+    VISIBILITY_DISTANCE,
+    Pose,
+)
 from mjnav.scenes import (
     AGENT_BODY,
     EGO_CAMERA,
@@ -46,6 +59,17 @@ from mjnav.scenes import (
     Scene,
 )
 
+#: Metres: the farthest a house's egocentric near clipping plane may lie (0.115 m). Nothing
+#: that stops the agent comes nearer to the eye than AGENT_RADIUS, and a point at that distance
+#: lies at least AGENT_RADIUS / sqrt(1 + 2 tan^2(fov / 2)) along the view axis (at the image's
+#: corners: AGENT_RADIUS / sqrt(3) at a 90 degree square view), so no wall or furniture within
+#: reach is clipped (floored to the millimetre). Rooms keep MuJoCo's 0.01 x extent (0.10 to
+#: 0.18 m), which every shipped room result was measured with: docs/spec.md §1 says what that
+#: costs them.
+NEAR_PLANE_MAX = (
+    math.floor(1e3 * AGENT_RADIUS / math.sqrt(1 + 2 * math.tan(math.radians(FOV_Y_DEG) / 2) ** 2))
+    / 1e3
+)
 #: A geom group no camera draws: frustum culling parks the geoms out of view there.
 GROUP_CULLED = 5
 #: The geom groups the egocentric camera draws.
@@ -53,6 +77,9 @@ _EGO_GROUPS = (GROUP_OBJECTS, GROUP_STRUCTURE, GROUP_CEILING)
 #: Metres each ray-blocking box is shrunk by on every side (``ray_blocking_boxes``), so that a
 #: segment counted as crossing one truly passes through its geom, float edges aside.
 _BLOCK_SHRINK = 1e-3
+#: Metres by which a house's room cells grow when geoms are assigned to rooms: the outer walls
+#: lie just outside the cells, touching them.
+_ROOM_PAD = 1e-3
 
 #: Every simulator not yet closed: closed at interpreter exit, before the modules and
 #: dm_control's GL contexts are torn down (a script that never calls ``env.close()`` would
@@ -115,6 +142,12 @@ class Simulator:
         # own 1024 x 1024 would cost every kept scene about 8 MB more at 224 px.
         vis = self.model.vis.global_
         vis.offwidth = vis.offheight = size
+        # MuJoCo puts the near clipping plane at znear x the model's extent, which grows with
+        # the scene (0.23 to 0.30 m in houses): a wall nearer than that along the view axis is
+        # clipped, and the rooms behind it show through. A house's is capped.
+        vmap, extent = self.model.vis.map, float(self.model.stat.extent)
+        if scene.layout.rooms and vmap.znear * extent > NEAR_PLANE_MAX:
+            vmap.znear = NEAR_PLANE_MAX / extent
         mujoco.mj_kinematics(self.model, self.data)
         m = self.model
         self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
@@ -127,6 +160,7 @@ class Simulator:
         )
         self._index_instances()
         self._index_obstacles()
+        self._index_rooms()
         #: Geoms of target instances: all that the target-only segmentation pass draws.
         self._target_geom = self.geom_instance >= 0
         self._targets: mujoco.MjvScene | None = None
@@ -197,6 +231,26 @@ class Simulator:
         self.obstacles = np.ascontiguousarray(
             np.stack([lo[keep, 0], lo[keep, 1], hi[keep, 0], hi[keep, 1]], 1)
         )
+
+    def _index_rooms(self) -> None:
+        """A house's rooms and doorways, and the rooms that each geom's floor box meets: the
+        room culling of ``_in_view``. A room leaves ``doorways`` None."""
+        layout = self.scene.layout
+        self.doorways: Doorways | None = None
+        self._geom_rooms: np.ndarray | None = None
+        if not layout.rooms:
+            return
+        self.doorways = Doorways(
+            np.array([room.rect for room in layout.rooms]), np.array(layout.doorways)
+        )
+        self._geom_floor_box = np.ascontiguousarray(self.geom_aabb_world[:, [0, 1, 3, 4]])
+        box = self._geom_floor_box  # each geom's floor disc: the circle round its floor box
+        self._geom_disc = np.stack([box[:, 0] + box[:, 2], box[:, 1] + box[:, 3]], axis=1) / 2
+        self._geom_disc_radius = np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) / 2
+        meets = boxes_meet(self._geom_floor_box, self.doorways.rooms, pad=_ROOM_PAD)
+        # A geom in no room's cell, or without a bound (a plane), is drawn whatever the rooms.
+        meets[~meets.any(axis=1) | (self.model.geom_rbound <= 0)] = True
+        self._geom_rooms = meets
 
     # ------------------------------------------------------------------------- geometry queries
 
@@ -455,8 +509,10 @@ class Simulator:
         return self._targets
 
     def _in_view(self) -> np.ndarray:
-        """Geoms whose bounding sphere meets the ego camera's view, as posed in ``data`` (what
-        GL draws): a square image with the camera's vertical field of view.
+        """Geoms that the ego camera may see, as posed in ``data`` (what GL draws): those whose
+        bounding sphere meets the view (a square image with the camera's vertical field of
+        view) and, in a house, that a line of sight through the doorways can reach
+        (``_through_doorways``). Conservative: every drawn pixel stays as it was (tested).
 
         ``geom_rbound`` bounds a geom around ``geom_xpos`` for every geom type the scenes use;
         it is 0 for planes (infinite), which are therefore never culled.
@@ -464,7 +520,33 @@ class Simulator:
         cam = self._ego_id
         xmat = self.data.cam_xmat[cam].reshape(3, 3)
         eye = self.data.cam_xpos[cam]
-        return spheres_in_view(self._geom_centre, self._geom_radius, eye, xmat, self.fov_tan)
+        seen = spheres_in_view(self._geom_centre, self._geom_radius, eye, xmat, self.fov_tan)
+        if self.doorways is not None:
+            seen = self._through_doorways(seen, eye, view_arc(xmat, self.fov_tan))
+        return seen
+
+    def _through_doorways(self, seen: np.ndarray, eye: np.ndarray, view: Arc) -> np.ndarray:
+        """`seen` less the geoms of a house that no line of sight in `view` reaches: a geom in
+        the eye's room stays; one in another room stays if the arc of headings of the disc round
+        its floor box meets an arc along which the eye sees into that room
+        (``Doorways.sight_arcs``)."""
+        sight = self.doorways.sight_arcs(eye, view)
+        if sight is None:
+            return seen
+        own, arcs = sight
+        rooms = self._geom_rooms
+        keep = rooms[:, own].any(axis=1)
+        into = [(k, arc) for k, room_arcs in enumerate(arcs) if k not in own for arc in room_arcs]
+        if into:
+            ids = np.flatnonzero(seen & ~keep)
+            sighted = rooms[ids][:, [k for k, _ in into]] & discs_in_arcs(
+                eye,
+                self._geom_disc[ids],
+                self._geom_disc_radius[ids],
+                np.array([arc for _, arc in into]),
+            )
+            keep[ids[sighted.any(axis=1)]] = True
+        return seen & keep
 
     def _draw(
         self,

@@ -155,3 +155,118 @@ def test_clearance_is_the_nearest_box_distance_bit_for_bit():
     assert np.array_equal(got, geometry.box_distances(points, boxes).min(axis=1))
     assert (got == 0.0).any() and (got > 0.0).any()  # points inside boxes and outside
     assert np.isinf(geometry.clearance(points, boxes[:0])).all()
+
+
+# ----------------------------------------------------------------------------- doorways
+
+
+def _headings_through(eye, rect, n=4000):
+    """Headings (radians) from `eye` to points sampled over `rect` (a brute-force arc)."""
+    rng = np.random.default_rng(0)
+    x0, y0, x1, y1 = rect
+    pts = np.stack([rng.uniform(x0, x1, n), rng.uniform(y0, y1, n)], 1)
+    corners = np.array([[x0, y0], [x1, y0], [x0, y1], [x1, y1]])
+    pts = np.vstack([pts, corners])
+    return np.arctan2(pts[:, 1] - eye[1], pts[:, 0] - eye[0])
+
+
+def _in_arc(headings, arc):
+    return np.abs(geometry._wrap(headings - arc[0])) <= arc[1] + 1e-9
+
+
+def test_rect_arc_holds_every_heading_through_the_box_and_no_more():
+    rect = (2.0, -0.5, 2.1, 0.5)  # a doorway 2 m ahead along +x, 1 m wide
+    for eye in [(0.0, 0.0), (1.0, 3.0), (5.0, -1.0), (2.05, -3.0)]:
+        arc = geometry.rect_arc(eye, rect)
+        heads = _headings_through(eye, rect)
+        assert _in_arc(heads, arc).all()
+        # Tight: both ends of the arc are the headings of some corner.
+        gaps = np.abs(geometry._wrap(heads - arc[0]))
+        assert gaps.max() == pytest.approx(arc[1], abs=1e-6)
+    assert geometry.rect_arc((2.05, 0.0), rect) == geometry.EVERY_HEADING
+    # Straight ahead at 2 m: +-atan(0.5 / 2) around heading 0 (the near face is the wider).
+    c, h = geometry.rect_arc((0.0, 0.0), rect)
+    assert c == pytest.approx(0.0) and h == pytest.approx(math.atan(0.5 / 2.0))
+
+
+def test_arc_intersection():
+    deg = math.radians
+    a = (deg(10), deg(20))  # -10 .. 30 degrees
+    b = (deg(40), deg(15))  # 25 .. 55
+    c, h = geometry.arc_intersection(a, b)
+    assert math.degrees(c - h) == pytest.approx(25) and math.degrees(c + h) == pytest.approx(30)
+    assert geometry.arc_intersection(a, (deg(90), deg(10))) is None
+    # Across the wrap at 180 degrees, and with every heading.
+    c, h = geometry.arc_intersection((deg(175), deg(10)), (deg(-175), deg(10)))
+    assert math.degrees(geometry._wrap(c)) == pytest.approx(-180, abs=1e-6) or math.degrees(
+        c
+    ) == pytest.approx(180)
+    assert math.degrees(h) == pytest.approx(5)
+    assert geometry.arc_intersection(geometry.EVERY_HEADING, a) == a
+    assert geometry.arc_intersection(a, geometry.EVERY_HEADING) == a
+
+
+@pytest.mark.parametrize("pitch", [-30.0, 0.0, 30.0])
+def test_view_arc_holds_the_heading_of_every_ray_in_the_view(pitch):
+    t = 1.0  # 90 degree square view
+    rng = np.random.default_rng(1)
+    for yaw in (0.0, 45.0, 170.0, 270.0):
+        fwd, right, up = geometry.camera_frame(yaw, pitch)
+        arc = geometry.view_arc(geometry.camera_xmat(yaw, pitch), t)
+        assert arc[1] < math.pi / 2
+        u, v = rng.uniform(-t, t, (2, 5000))
+        u, v = np.r_[u, -t, -t, t, t], np.r_[v, -t, t, -t, t]  # and the four corner rays
+        rays = fwd[None] + u[:, None] * right[None] + v[:, None] * up[None]
+        heads = np.arctan2(rays[:, 1], rays[:, 0])
+        assert _in_arc(heads, arc).all()
+        # Tight: the corner rays reach the arc's ends.
+        gaps = np.abs(geometry._wrap(heads - arc[0]))
+        assert gaps.max() == pytest.approx(arc[1], abs=1e-6)
+    # At a 60 degree horizon a 90 degree view holds the vertical: every heading.
+    assert geometry.view_arc(geometry.camera_xmat(0.0, 60.0), t) == geometry.EVERY_HEADING
+
+
+def test_discs_in_arcs_against_sampled_headings():
+    rng = np.random.default_rng(2)
+    eye = np.array([0.3, -0.2])
+    centres = rng.uniform(-4, 4, (300, 2))
+    radii = rng.uniform(0.05, 1.0, 300)
+    arcs = np.array([[0.4, 0.3], [2.5, 0.05], [-1.5, 1.2], [0.0, math.pi]])
+    got = geometry.discs_in_arcs(eye, centres, radii, arcs)
+    # Brute force: headings to points sampled on each disc.
+    ang = rng.uniform(0, 2 * math.pi, 400)
+    rad = np.sqrt(rng.uniform(0, 1, 400))
+    for i in range(len(centres)):
+        pts = centres[i] + radii[i] * rad[:, None] * np.stack([np.cos(ang), np.sin(ang)], 1)
+        inside = np.hypot(*(eye - centres[i])) <= radii[i]
+        heads = np.arctan2(pts[:, 1] - eye[1], pts[:, 0] - eye[0])
+        for a, arc in enumerate(arcs):
+            if inside or _in_arc(heads, arc).any():
+                assert got[i, a], (i, a)  # conservative: never misses a disc a heading reaches
+    assert got[:, 3].all()  # every heading
+    assert 0.1 < got[:, :3].mean() < 0.9  # and it does rule discs out
+
+
+# Two rooms side by side (x 0..4 and 4..8, y 0..3) and a third above the first (y 3..6);
+# doorways: 1 m wide through x = 4 at y 1..2, and through y = 3 at x 1..2.
+ROOMS = np.array([[0.0, 0.0, 4.0, 3.0], [4.0, 0.0, 8.0, 3.0], [0.0, 3.0, 4.0, 6.0]])
+DOORS = np.array([[3.95, 1.0, 4.05, 2.0], [1.0, 2.95, 2.0, 3.05]])
+
+
+def test_doorways_see_through_a_doorway_and_not_through_a_wall():
+    d = geometry.Doorways(ROOMS, DOORS)
+    assert d.rooms_of((1.0, 1.0)) == [0] and d.rooms_of((4.0, 1.5)) == [0, 1]
+    own, arcs = d.sight_arcs(np.array([1.0, 1.5]))
+    assert own == [0] and arcs[0] == [geometry.EVERY_HEADING]
+    assert len(arcs[1]) == 1 and len(arcs[2]) == 1  # each through its doorway
+    # Looking along -x (away from both doorways): neither other room.
+    _, arcs = d.sight_arcs(np.array([1.0, 1.5]), (math.pi, 0.3))
+    assert arcs[1] == [] and arcs[2] == []
+    # From room 1, room 2 lies behind two walls: seen only through both doorways in line.
+    _, arcs = d.sight_arcs(np.array([6.0, 1.5]))
+    assert arcs[0] and not arcs[2]  # no straight line passes both doorways from (6, 1.5)
+    _, arcs = d.sight_arcs(np.array([7.5, 0.6]))
+    assert arcs[0] and arcs[2]  # from this corner one does: (7.5, 0.6) -> (4, 1.6) -> (1.9, 2.2)
+    assert d.sight_arcs(np.array([9.0, 1.0])) is None  # outside every room
+    with pytest.raises(ValueError, match="joins exactly two"):
+        geometry.Doorways(ROOMS, np.array([[1.0, 1.0, 2.0, 2.0]]))

@@ -14,7 +14,7 @@ from mjnav import ENV_ID
 from mjnav.navigation import NavMesh
 from mjnav.rules import Pose
 from mjnav.scenes import build
-from mjnav.sim import Simulator
+from mjnav.sim import NEAR_PLANE_MAX, Simulator
 
 
 @pytest.mark.parametrize("name", ["kitchen_01", "bathroom_07"])
@@ -81,6 +81,56 @@ def test_target_only_segmentation_equals_a_full_segmentation_pass(name, size):
             drawn = {int(sim.geom_instance[g.objid]) for g in scn.geoms[: scn.ngeom]}
             partial += int(len(drawn) > len(np.unique(with_rgb[with_rgb >= 0])))
         assert seen > 5 and partial > 0, (seen, partial)
+    finally:
+        sim.close()
+
+
+def test_house_doorway_culling_changes_no_pixel():
+    """In a house, the geoms that no line of sight through the doorways reaches are left out of
+    the draw: every frame (rgb, depth, instance map) equals the frame of frustum culling alone,
+    at random poses and at poses by the doorways, while about half the geoms in view go. Among
+    the poses is one that once saw the next rooms through a wall 0.45 m away, at the image's
+    corner (MuJoCo's near plane lay at 0.30 m in this house: it is now capped)."""
+    sim = Simulator(build("house_p4"), size=32)
+    try:
+        vmap = sim.model.vis.map
+        assert vmap.znear * sim.model.stat.extent == pytest.approx(NEAR_PLANE_MAX)
+        layout = sim.scene.layout
+        pts = NavMesh(sim).reachable_points()
+        doors = np.array([((a + c) / 2, (b + d) / 2) for a, b, c, d in layout.doorways])
+        by_door = pts[np.hypot(*(pts[:, None] - doors[None]).transpose(2, 0, 1)).min(1) < 1.5]
+        rng = np.random.default_rng(11)
+        spots = np.vstack(
+            [pts[rng.integers(len(pts), size=30)], by_door[rng.integers(len(by_door), size=40)]]
+        )
+        poses = [Pose(14.25, 6.0, 135.0, -30.0)] + [
+            Pose(float(x), float(y), 45.0 * int(rng.integers(8)), 30.0 * int(rng.integers(-1, 3)))
+            for x, y in spots
+        ]
+        doorways, drawn, frustum = sim.doorways, [], []
+        for pose in poses:
+            sim.set_pose(pose)
+            sim.doorways = doorways
+            drawn.append(int((sim._in_view() & sim._ego_drawn).sum()))
+            culled = sim.render(rgb=True, depth=True, segmentation=True)
+            sim.doorways = None
+            frustum.append(int((sim._in_view() & sim._ego_drawn).sum()))
+            full = sim.render(rgb=True, depth=True, segmentation=True)
+            for key in full:
+                np.testing.assert_array_equal(culled[key], full[key], err_msg=f"{key} at {pose}")
+        sim.doorways = doorways
+        assert sum(drawn) < 0.7 * sum(frustum), (sum(drawn), sum(frustum))
+    finally:
+        sim.close()
+
+
+def test_a_rooms_near_plane_stays_mujocos():
+    """Rooms keep MuJoCo's near plane (0.01 x extent), as every shipped room result saw it,
+    even where it lies beyond NEAR_PLANE_MAX (docs/spec.md §1)."""
+    sim = Simulator(build("living_room_19"), size=16)
+    try:
+        assert sim.model.vis.map.znear == pytest.approx(0.01)
+        assert sim.model.vis.map.znear * sim.model.stat.extent > NEAR_PLANE_MAX
     finally:
         sim.close()
 
