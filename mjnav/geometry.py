@@ -310,8 +310,12 @@ def spheres_screen_rect(
 #: pi or more is every heading (``EVERY_HEADING``).
 Arc = tuple[float, float]
 EVERY_HEADING: Arc = (0.0, math.pi)
-#: Slack (metres, radians) that keeps the tests below conservative against float rounding.
-_SLACK = 1e-9
+#: Slack that keeps the tests below conservative against rounding: radians for headings (GL
+#: rasterises float32 vertices, ~1e-6 m at 10 m), metres for points in boxes.
+_SLACK_RAD = 1e-6
+_SLACK_M = 1e-6
+#: Metres by which a doorway's gap grows before its arc is taken (float32 geometry in GL).
+DOOR_PAD = 1e-3
 
 
 def _wrap(angle):
@@ -328,9 +332,9 @@ def arc_intersection(a: Arc, b: Arc) -> Arc | None:
         return a
     c = a[0] + _wrap(b[0] - a[0])  # b's centre next to a's
     lo, hi = max(a[0] - a[1], c - b[1]), min(a[0] + a[1], c + b[1])
-    if lo > hi + _SLACK:
+    if lo > hi + _SLACK_RAD:
         return None
-    return ((lo + hi) / 2.0, max(hi - lo, 0.0) / 2.0 + _SLACK)
+    return ((lo + hi) / 2.0, max(hi - lo, 0.0) / 2.0 + _SLACK_RAD)
 
 
 def rect_arc(eye: Sequence[float], rect: Sequence[float]) -> Arc:
@@ -339,12 +343,12 @@ def rect_arc(eye: Sequence[float], rect: Sequence[float]) -> Arc:
     centre, between the extreme headings of its corners."""
     ex, ey = eye[0], eye[1]
     x0, y0, x1, y1 = rect
-    if x0 - _SLACK <= ex <= x1 + _SLACK and y0 - _SLACK <= ey <= y1 + _SLACK:
+    if x0 - _SLACK_M <= ex <= x1 + _SLACK_M and y0 - _SLACK_M <= ey <= y1 + _SLACK_M:
         return EVERY_HEADING
     centre = math.atan2((y0 + y1) / 2.0 - ey, (x0 + x1) / 2.0 - ex)
     offsets = [_wrap(math.atan2(y - ey, x - ex) - centre) for x in (x0, x1) for y in (y0, y1)]
     lo, hi = min(offsets), max(offsets)
-    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK)
+    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK_RAD)
 
 
 def discs_in_arcs(
@@ -357,15 +361,16 @@ def discs_in_arcs(
     of half width h when the angle between the two headings is at most their sum, i.e. when
     ``dx cos c + dy sin c >= sqrt(d^2 - r^2) cos h - r sin h`` (the cosines of both sides,
     times d; both half widths are below pi / 2, so their sum is below pi). A disc that holds
-    the eye, or an arc of every heading, meets everything.
+    the eye, or an arc of half width pi / 2 or more, meets everything (so no precondition).
     """
     dx, dy = centres[:, 0] - float(eye[0]), centres[:, 1] - float(eye[1])
     tangent = np.sqrt(np.maximum(dx * dx + dy * dy - radii * radii, 0.0))
     c, h = arcs[:, 0], arcs[:, 1]
     along = dx[:, None] * np.cos(c) + dy[:, None] * np.sin(c)
     bound = tangent[:, None] * np.cos(h) - radii[:, None] * np.sin(h)
-    meet = along >= bound - _SLACK
-    meet |= (h >= math.pi)[None, :] | (tangent <= _SLACK)[:, None]
+    meet = along >= bound - _SLACK_M
+    # An arc half a turn wide or more (every heading, say) is taken as every heading.
+    meet |= (h >= math.pi / 2)[None, :] | (tangent <= _SLACK_M)[:, None]
     return meet
 
 
@@ -381,7 +386,7 @@ def view_arc(xmat: np.ndarray, tan_half: float) -> Arc:
     fx, fy, fz = -bx, -by, -bz  # MuJoCo's third column points backward
     t = tan_half
     for z in (fz, -fz):  # straight up, straight down
-        if z > 0 and abs(rz) <= t * z + _SLACK and abs(uz) <= t * z + _SLACK:
+        if z > 0 and abs(rz) <= t * z + _SLACK_RAD and abs(uz) <= t * z + _SLACK_RAD:
             return EVERY_HEADING
     centre = math.atan2(fy, fx)
     offsets = [
@@ -390,7 +395,7 @@ def view_arc(xmat: np.ndarray, tan_half: float) -> Arc:
         for b in (-1.0, 1.0)
     ]
     lo, hi = min(offsets), max(offsets)
-    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK)
+    return (centre + (lo + hi) / 2.0, (hi - lo) / 2.0 + _SLACK_RAD)
 
 
 def boxes_meet(boxes: np.ndarray, rects: np.ndarray, pad: float = 0.0) -> np.ndarray:
@@ -439,7 +444,8 @@ class Doorways:
             self.links[a].append((d, b))
             self.links[b].append((d, a))
         self._cells = self.rooms.tolist()
-        self._doors = self.doorways.tolist()
+        pad = np.array([-DOOR_PAD, -DOOR_PAD, DOOR_PAD, DOOR_PAD])
+        self._doors = (self.doorways + pad).tolist()  # arcs through the gaps, grown a little
 
     def rooms_of(self, eye: np.ndarray) -> list[int]:
         """The rooms whose closed cell holds floor point `eye` (two or more on a line between)."""
@@ -447,7 +453,7 @@ class Doorways:
         return [
             k
             for k, (x0, y0, x1, y1) in enumerate(self._cells)
-            if x0 - _SLACK <= ex <= x1 + _SLACK and y0 - _SLACK <= ey <= y1 + _SLACK
+            if x0 - _SLACK_M <= ex <= x1 + _SLACK_M and y0 - _SLACK_M <= ey <= y1 + _SLACK_M
         ]
 
     def sight_arcs(
@@ -465,7 +471,8 @@ class Doorways:
             out[k].append(view)
         xy = (float(eye[0]), float(eye[1]))
         doors: dict[int, Arc] = {}  # the arcs of the doorways the search reaches
-        stack = [(k, view, 1 << k) for k in start]
+        within = sum(1 << k for k in start)  # a line that leaves the eye's rooms never re-enters
+        stack = [(k, view, within) for k in start]
         while stack:
             room, arc, path = stack.pop()
             for d, other in self.links[room]:

@@ -39,11 +39,11 @@ from mjnav.geometry import (
     spheres_screen_rect,
     view_arc,
 )
+from mjnav.layout import WALL_HEIGHT
 from mjnav.rules import (
     AGENT_HEIGHT,
     AGENT_RADIUS,
     EYE_HEIGHT,
-    FOV_Y_DEG,
     STEP,
     VISIBILITY_DISTANCE,
     Pose,
@@ -59,17 +59,23 @@ from mjnav.scenes import (
     Scene,
 )
 
-#: Metres: the farthest a house's egocentric near clipping plane may lie (0.115 m). Nothing
-#: that stops the agent comes nearer to the eye than AGENT_RADIUS, and a point at that distance
-#: lies at least AGENT_RADIUS / sqrt(1 + 2 tan^2(fov / 2)) along the view axis (at the image's
-#: corners: AGENT_RADIUS / sqrt(3) at a 90 degree square view), so no wall or furniture within
-#: reach is clipped (floored to the millimetre). Rooms keep MuJoCo's 0.01 x extent (0.10 to
-#: 0.18 m), which every shipped room result was measured with: docs/spec.md §1 says what that
-#: costs them.
-NEAR_PLANE_MAX = (
-    math.floor(1e3 * AGENT_RADIUS / math.sqrt(1 + 2 * math.tan(math.radians(FOV_Y_DEG) / 2) ** 2))
-    / 1e3
-)
+
+def near_plane_limit(fov_tan: float) -> float:
+    """Metres: the farthest a house's egocentric near clipping plane may lie, for a square view
+    whose half field of view has tangent `fov_tan` (0.115 m at 90 degrees).
+
+    At a pose the agent can take, nothing drawn comes nearer the eye than AGENT_RADIUS
+    sideways (walls and furniture below AGENT_HEIGHT are obstacles), AGENT_HEIGHT - EYE_HEIGHT
+    upward (what hangs above the body) or WALL_HEIGHT - EYE_HEIGHT (the ceiling); a point at
+    distance r lies at least r / sqrt(1 + 2 fov_tan^2) along the view axis (at the image's
+    corners), so nothing drawn is clipped. Floored to the millimetre. Rooms keep MuJoCo's
+    0.01 x extent (0.10 to 0.18 m), which every shipped room result was measured with:
+    docs/spec.md §1 says what that costs them.
+    """
+    nearest = min(AGENT_RADIUS, AGENT_HEIGHT - EYE_HEIGHT, WALL_HEIGHT - EYE_HEIGHT)
+    return math.floor(1e3 * nearest / math.sqrt(1.0 + 2.0 * fov_tan * fov_tan)) / 1e3
+
+
 #: A geom group no camera draws: frustum culling parks the geoms out of view there.
 GROUP_CULLED = 5
 #: The geom groups the egocentric camera draws.
@@ -142,18 +148,18 @@ class Simulator:
         # own 1024 x 1024 would cost every kept scene about 8 MB more at 224 px.
         vis = self.model.vis.global_
         vis.offwidth = vis.offheight = size
-        # MuJoCo puts the near clipping plane at znear x the model's extent, which grows with
-        # the scene (0.23 to 0.30 m in houses): a wall nearer than that along the view axis is
-        # clipped, and the rooms behind it show through. A house's is capped.
-        vmap, extent = self.model.vis.map, float(self.model.stat.extent)
-        if scene.layout.rooms and vmap.znear * extent > NEAR_PLANE_MAX:
-            vmap.znear = NEAR_PLANE_MAX / extent
         mujoco.mj_kinematics(self.model, self.data)
         m = self.model
         self._ego_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, EGO_CAMERA)
         #: tan of half the ego camera's field of view, as compiled (square image: both axes);
         #: rounded so that 90 degrees gives exactly 1.
         self.fov_tan = round(math.tan(math.radians(float(m.cam_fovy[self._ego_id])) / 2), 12)
+        # MuJoCo puts the near clipping plane at znear x the model's extent, which grows with
+        # the scene (0.23 to 0.30 m in houses): a wall nearer than that along the view axis is
+        # clipped, and the rooms behind it show through. A house's is capped.
+        vmap, extent, limit = m.vis.map, float(m.stat.extent), near_plane_limit(self.fov_tan)
+        if scene.layout.rooms and vmap.znear * extent > limit:
+            vmap.znear = limit / extent
         self._map_id = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_CAMERA, MAP_CAMERA)
         self._agent_mocap = int(
             m.body_mocapid[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, AGENT_BODY)]
@@ -234,22 +240,22 @@ class Simulator:
 
     def _index_rooms(self) -> None:
         """A house's rooms and doorways, and the rooms that each geom's floor box meets: the
-        room culling of ``_in_view``. A room leaves ``doorways`` None."""
-        layout = self.scene.layout
+        culling of ``_in_view``. A room, or a model with shadows or reflections (which would
+        show what no straight line of sight reaches), leaves ``doorways`` None."""
+        layout, m = self.scene.layout, self.model
         self.doorways: Doorways | None = None
         self._geom_rooms: np.ndarray | None = None
-        if not layout.rooms:
+        if not layout.rooms or (m.mat_reflectance > 0).any() or m.light_castshadow.any():
             return
         self.doorways = Doorways(
             np.array([room.rect for room in layout.rooms]), np.array(layout.doorways)
         )
-        self._geom_floor_box = np.ascontiguousarray(self.geom_aabb_world[:, [0, 1, 3, 4]])
-        box = self._geom_floor_box  # each geom's floor disc: the circle round its floor box
+        box = self.geom_aabb_world[:, [0, 1, 3, 4]]  # each geom's floor box, and the disc round it
         self._geom_disc = np.stack([box[:, 0] + box[:, 2], box[:, 1] + box[:, 3]], axis=1) / 2
         self._geom_disc_radius = np.hypot(box[:, 2] - box[:, 0], box[:, 3] - box[:, 1]) / 2
-        meets = boxes_meet(self._geom_floor_box, self.doorways.rooms, pad=_ROOM_PAD)
+        meets = boxes_meet(box, self.doorways.rooms, pad=_ROOM_PAD)
         # A geom in no room's cell, or without a bound (a plane), is drawn whatever the rooms.
-        meets[~meets.any(axis=1) | (self.model.geom_rbound <= 0)] = True
+        meets[~meets.any(axis=1) | (m.geom_rbound <= 0)] = True
         self._geom_rooms = meets
 
     # ------------------------------------------------------------------------- geometry queries
@@ -512,7 +518,8 @@ class Simulator:
         """Geoms that the ego camera may see, as posed in ``data`` (what GL draws): those whose
         bounding sphere meets the view (a square image with the camera's vertical field of
         view) and, in a house, that a line of sight through the doorways can reach
-        (``_through_doorways``). Conservative: every drawn pixel stays as it was (tested).
+        (``_through_doorways``). Conservative at every pose the agent can take (nothing within
+        AGENT_RADIUS of the eye): every pixel stays as it was (tested).
 
         ``geom_rbound`` bounds a geom around ``geom_xpos`` for every geom type the scenes use;
         it is 0 for planes (infinite), which are therefore never culled.

@@ -182,11 +182,11 @@ def test_rect_arc_holds_every_heading_through_the_box_and_no_more():
         assert _in_arc(heads, arc).all()
         # Tight: both ends of the arc are the headings of some corner.
         gaps = np.abs(geometry._wrap(heads - arc[0]))
-        assert gaps.max() == pytest.approx(arc[1], abs=1e-6)
+        assert gaps.max() == pytest.approx(arc[1], abs=1e-5)
     assert geometry.rect_arc((2.05, 0.0), rect) == geometry.EVERY_HEADING
     # Straight ahead at 2 m: +-atan(0.5 / 2) around heading 0 (the near face is the wider).
     c, h = geometry.rect_arc((0.0, 0.0), rect)
-    assert c == pytest.approx(0.0) and h == pytest.approx(math.atan(0.5 / 2.0))
+    assert c == pytest.approx(0.0) and h == pytest.approx(math.atan(0.5 / 2.0), abs=1e-5)
 
 
 def test_arc_intersection():
@@ -194,14 +194,15 @@ def test_arc_intersection():
     a = (deg(10), deg(20))  # -10 .. 30 degrees
     b = (deg(40), deg(15))  # 25 .. 55
     c, h = geometry.arc_intersection(a, b)
-    assert math.degrees(c - h) == pytest.approx(25) and math.degrees(c + h) == pytest.approx(30)
+    lo, hi = math.degrees(c - h), math.degrees(c + h)
+    assert lo == pytest.approx(25, abs=1e-3) and hi == pytest.approx(30, abs=1e-3)
     assert geometry.arc_intersection(a, (deg(90), deg(10))) is None
     # Across the wrap at 180 degrees, and with every heading.
     c, h = geometry.arc_intersection((deg(175), deg(10)), (deg(-175), deg(10)))
     assert math.degrees(geometry._wrap(c)) == pytest.approx(-180, abs=1e-6) or math.degrees(
         c
     ) == pytest.approx(180)
-    assert math.degrees(h) == pytest.approx(5)
+    assert math.degrees(h) == pytest.approx(5, abs=1e-3)
     assert geometry.arc_intersection(geometry.EVERY_HEADING, a) == a
     assert geometry.arc_intersection(a, geometry.EVERY_HEADING) == a
 
@@ -221,7 +222,7 @@ def test_view_arc_holds_the_heading_of_every_ray_in_the_view(pitch):
         assert _in_arc(heads, arc).all()
         # Tight: the corner rays reach the arc's ends.
         gaps = np.abs(geometry._wrap(heads - arc[0]))
-        assert gaps.max() == pytest.approx(arc[1], abs=1e-6)
+        assert gaps.max() == pytest.approx(arc[1], abs=1e-5)
     # At a 60 degree horizon a 90 degree view holds the vertical: every heading.
     assert geometry.view_arc(geometry.camera_xmat(0.0, 60.0), t) == geometry.EVERY_HEADING
 
@@ -245,6 +246,61 @@ def test_discs_in_arcs_against_sampled_headings():
                 assert got[i, a], (i, a)  # conservative: never misses a disc a heading reaches
     assert got[:, 3].all()  # every heading
     assert 0.1 < got[:, :3].mean() < 0.9  # and it does rule discs out
+
+
+def test_discs_in_arcs_is_exact_away_from_the_tangents():
+    """Both ways: a disc meets an arc exactly when the angle between the heading to its centre
+    and the arc's centre is at most asin(r / d) plus the half width (cases within 1e-6 rad of
+    the tangent left out)."""
+    rng = np.random.default_rng(4)
+    eye = np.array([-0.7, 1.1])
+    centres = rng.uniform(-6, 6, (2000, 2))
+    radii = rng.uniform(0.01, 1.5, 2000)
+    arcs = np.column_stack([rng.uniform(-math.pi, math.pi, 6), rng.uniform(0.0, 1.5, 6)])
+    got = geometry.discs_in_arcs(eye, centres, radii, arcs)
+    rel = centres - eye
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    outside = dist > radii
+    spread = np.arcsin(np.minimum(radii / dist, 1.0))
+    gap = np.abs(geometry._wrap(np.arctan2(rel[:, 1], rel[:, 0])[:, None] - arcs[None, :, 0]))
+    margin = gap - (spread[:, None] + arcs[None, :, 1])
+    clear = outside[:, None] & (np.abs(margin) > 1e-6)
+    np.testing.assert_array_equal(got[clear], (margin <= 0)[clear])
+    assert got[~outside].all()
+    assert 0.05 < got[clear].mean() < 0.95
+
+
+def test_doorways_against_lines_of_sight_marched_through_a_real_house():
+    """On house_p4's plan: lines from eyes on, beside and far from its doorways, marched in
+    1 cm steps until they meet an interior wall or leave the house: every room a line enters
+    is one that ``sight_arcs`` reaches along an arc holding the line's heading."""
+    from mjnav.layout import WALL_THICKNESS
+    from mjnav.scenes import build
+
+    layout = build("house_p4").layout
+    d = geometry.Doorways(np.array([r.rect for r in layout.rooms]), np.array(layout.doorways))
+    walls = geometry.wall_boxes(layout.interior, WALL_THICKNESS)
+    w, h = layout.size
+    eyes = [((x0 + x1) / 2, (y0 + y1) / 2) for x0, y0, x1, y1 in layout.doorways]
+    eyes += [(x + 0.3, y + 0.3) for x, y in eyes] + [(2.0, 2.0), (10.0, 8.0), (17.0, 1.0)]
+    steps = np.arange(1, 3000) * 0.01
+    entered = 0
+    for eye in eyes:
+        own, arcs = d.sight_arcs(np.array(eye))
+        for heading in np.linspace(-math.pi, math.pi, 720, endpoint=False):
+            pts = np.array(eye) + steps[:, None] * [math.cos(heading), math.sin(heading)]
+            inside = (pts[:, 0] > 0) & (pts[:, 0] < w) & (pts[:, 1] > 0) & (pts[:, 1] < h)
+            blocked = ~inside | geometry.boxes_meet(np.hstack([pts, pts]), walls).any(axis=1)
+            stop = int(np.argmax(blocked)) if blocked.any() else len(pts)
+            for p in pts[:stop:5]:
+                for room in d.rooms_of(p):
+                    if room in own:
+                        continue
+                    entered += 1
+                    assert any(
+                        abs(geometry._wrap(heading - c)) <= half + 1e-9 for c, half in arcs[room]
+                    ), (eye, math.degrees(heading), room)
+    assert entered > 1000
 
 
 # Two rooms side by side (x 0..4 and 4..8, y 0..3) and a third above the first (y 3..6);

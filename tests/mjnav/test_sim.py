@@ -14,7 +14,7 @@ from mjnav import ENV_ID
 from mjnav.navigation import NavMesh
 from mjnav.rules import Pose
 from mjnav.scenes import build
-from mjnav.sim import NEAR_PLANE_MAX, Simulator
+from mjnav.sim import _EGO_GROUPS, Simulator, near_plane_limit
 
 
 @pytest.mark.parametrize("name", ["kitchen_01", "bathroom_07"])
@@ -94,7 +94,7 @@ def test_house_doorway_culling_changes_no_pixel():
     sim = Simulator(build("house_p4"), size=32)
     try:
         vmap = sim.model.vis.map
-        assert vmap.znear * sim.model.stat.extent == pytest.approx(NEAR_PLANE_MAX)
+        assert vmap.znear * sim.model.stat.extent == pytest.approx(near_plane_limit(sim.fov_tan))
         layout = sim.scene.layout
         pts = NavMesh(sim).reachable_points()
         doors = np.array([((a + c) / 2, (b + d) / 2) for a, b, c, d in layout.doorways])
@@ -124,13 +124,66 @@ def test_house_doorway_culling_changes_no_pixel():
         sim.close()
 
 
+def test_every_geom_a_pixel_ray_hits_first_is_drawn_in_a_house():
+    """GL-free: at poses on and beside every doorway of a house (the eye on the line between
+    two rooms, 0.25 m to either side, and off the lattice inside the gap), and at every heading
+    and horizon, the first geom that a ray through each of 48 x 48 pixel centres hits is among
+    the geoms ``_in_view`` keeps."""
+    sim = Simulator(build("house_p4"), size=32)
+    try:
+        m, d = sim.model, sim.data
+        groups = np.zeros(6, dtype=np.uint8)
+        groups[list(_EGO_GROUPS)] = 1
+        n = 48
+        u = (np.arange(n) + 0.5) / n * 2 - 1
+        spots = []
+        for x0, y0, x1, y1 in sim.scene.layout.doorways:
+            cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+            across = (1.0, 0.0) if x1 - x0 < y1 - y0 else (0.0, 1.0)  # through the wall
+            for k in (-0.25, 0.0, 0.25):
+                spots.append((cx + k * across[0], cy + k * across[1]))
+            spots.append(
+                (cx + 0.03 * across[0] + 0.2 * across[1], cy + 0.03 * across[1] + 0.2 * across[0])
+            )
+        checked = 0
+        for x, y in spots:
+            for yaw in range(0, 360, 45):
+                for pitch in (-30.0, 0.0, 30.0, 60.0):
+                    sim.set_pose(Pose(float(x), float(y), float(yaw), pitch))
+                    keep = sim._in_view() & sim._ego_drawn
+                    eye = d.cam_xpos[sim._ego_id].copy()
+                    xmat = d.cam_xmat[sim._ego_id].reshape(3, 3)
+                    right, up, fwd = xmat[:, 0], xmat[:, 1], -xmat[:, 2]
+                    t = sim.fov_tan
+                    vecs = fwd + t * u[None, :, None] * right + t * -u[:, None, None] * up
+                    vecs = np.ascontiguousarray(vecs.reshape(-1, 3))
+                    geom = np.full(len(vecs), -1, dtype=np.int32)
+                    dist = np.zeros(len(vecs))
+                    vecs /= np.linalg.norm(vecs, axis=1, keepdims=True)
+                    mujoco.mj_multiRay(
+                        m, d, eye, vecs.ravel(), groups, 1, -1, geom, dist, None, len(vecs), 100.0
+                    )
+                    hit = geom[geom >= 0]
+                    assert keep[hit].all(), (
+                        x,
+                        y,
+                        yaw,
+                        pitch,
+                        sorted(set(hit[~keep[hit]].tolist())),
+                    )
+                    checked += len(hit)
+        assert checked > 100_000
+    finally:
+        sim.close()
+
+
 def test_a_rooms_near_plane_stays_mujocos():
     """Rooms keep MuJoCo's near plane (0.01 x extent), as every shipped room result saw it,
-    even where it lies beyond NEAR_PLANE_MAX (docs/spec.md §1)."""
+    even where it lies beyond a house's limit (docs/spec.md §1)."""
     sim = Simulator(build("living_room_19"), size=16)
     try:
         assert sim.model.vis.map.znear == pytest.approx(0.01)
-        assert sim.model.vis.map.znear * sim.model.stat.extent > NEAR_PLANE_MAX
+        assert sim.model.vis.map.znear * sim.model.stat.extent > near_plane_limit(sim.fov_tan)
     finally:
         sim.close()
 
