@@ -302,6 +302,8 @@ def build_from_checkpoint(
 #: tokens' projection, whose input is ``[appearance, row, indicator]`` (appearance first:
 #: ``LocalFeatureEmbedding``). The ground-truth detector has no appearance vectors.
 _TOKEN_PROJECTION = "encoder.local_feature.proj.weight"
+#: The weights a network with another global-feature backbone keeps as its own (``initialise``).
+_GLOBAL_FEATURE_OWN = ("encoder.global_feature.backbone.", "encoder.global_feature.conv.")
 
 
 def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) -> dict[str, Any]:
@@ -310,11 +312,15 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
     Every weight is copied by name. A ground-truth run's checkpoint also starts a network that
     reads a learned detector: its token projection gets zero weights for the appearance
     columns, so the new network computes exactly what the old one did on the same detection
-    rows, and learns from there what the appearance vectors add. The optimiser, counters and
-    RNG start fresh: this is a new run, not a resume.
+    rows, and learns from there what the appearance vectors add. A network with another
+    global-feature backbone (``model.backbone``, e.g. the pretrained ``efficientnet_lite0``
+    for the paper's ImageNet feature) takes everything but that backbone and the 1x1 conv
+    after it, which keep their own start (the backbone its pretrained weights, the conv a
+    fresh draw). The optimiser, counters and RNG start fresh: this is a new run, not a resume.
 
     Returns:
-        What the run records about its start (path, sha256, variant and step of the source).
+        What the run records about its start (path, sha256, variant and step of the source,
+        and the weights it did not take).
 
     Raises:
         CheckpointError: unreadable file, another variant, or a network of other names or shapes.
@@ -326,14 +332,22 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
         )
     src, dst = doc["model"], policy.state_dict()
     from_gt = doc["env"].get("perception", "gt") == "gt"
-    missing, extra = sorted(set(dst) - set(src)), sorted(set(src) - set(dst))
+    source_backbone = doc.get("train_config", {}).get("model", {}).get("backbone")
+    other_backbone = source_backbone is not None and source_backbone != policy.config.backbone
+    kept_own = sorted(n for n in dst if other_backbone and n.startswith(_GLOBAL_FEATURE_OWN))
+    missing = sorted(set(dst) - set(src) - set(kept_own))
+    extra = sorted(
+        n for n in set(src) - set(dst) if not (other_backbone and n.startswith(_GLOBAL_FEATURE_OWN))
+    )
     if missing or extra:
         raise CheckpointError(
             f"--init-from {path} is another network: it lacks {missing[:3]} and has {extra[:3]} "
             "(the model settings must match the run's, e.g. num_layers, lstm_layers)"
         )
-    weights: dict[str, torch.Tensor] = {}
+    weights: dict[str, torch.Tensor] = {name: dst[name] for name in kept_own}
     for name, want in dst.items():
+        if name in weights:
+            continue
         have = src[name]
         if have.shape == want.shape:
             weights[name] = have
@@ -364,4 +378,5 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
         "variant": doc["variant"],
         "step": int(doc.get("step", 0)),
         "perception": doc["env"].get("perception", "gt"),
+        "not_taken": [p.rstrip(".") for p in _GLOBAL_FEATURE_OWN] if kept_own else [],
     }

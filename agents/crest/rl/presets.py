@@ -90,7 +90,9 @@ class TrainConfig:
         None,
         "start the weights from this checkpoint (a run's last.pt or an exported file) instead "
         "of from scratch; optimiser and counters start fresh. A ground-truth run's checkpoint "
-        "starts a learned-perception run too: the appearance inputs start at zero weight "
+        "starts a learned-perception run too: the appearance inputs start at zero weight; a "
+        "network with another global-feature backbone (--model backbone=efficientnet_lite0 "
+        "backbone_weights=None) takes all but that backbone and its 1x1 conv "
         "(agents.crest.rl.checkpoint.initialise)",
     )
     max_episode_steps: int | None = option(

@@ -127,3 +127,40 @@ def test_a_learned_run_starts_only_a_run_of_the_same_detector_width(tmp_path, ca
     assert train.main([*other, "--init-from", str(src / "last.pt")]) == 2
     err = capsys.readouterr().err
     assert "narrow.pt" in err and "start from a ground-truth run or one of the same detector" in err
+
+
+def test_a_run_with_the_pretrained_global_backbone_takes_all_but_that_feature(gt_run, tmp_path):
+    """The paper's ImageNet global feature from a trained run: a network whose global-feature
+    backbone is EfficientNet-Lite0 takes every weight of the light-CNN run but that backbone
+    (its pretrained ImageNet weights stay) and the 1x1 conv after it (a fresh draw), and says
+    so in its record."""
+    pytest.importorskip("efficientnet_lite_pytorch")
+    from agents.crest.model.backbones import EfficientNetLite0
+
+    src = ckpt.load(gt_run)
+    assert src["train_config"]["model"]["backbone"] != "efficientnet_lite0"
+    det_path = random_detector().save(tmp_path / "det.pt")
+    out = tmp_path / "imagenet"
+    argv = [*TINY, "--out", str(out), "--total-steps", "16", "--init-from", str(gt_run)]
+    argv += ["--perception", str(det_path)]  # from pixels, as the comparison runs
+    model = ["--model", "backbone=efficientnet_lite0", "--model", "backbone_weights=None"]
+    t = trainer_from([*argv, *model])
+    try:
+        weights = t.policy.state_dict()
+        own = ("encoder.global_feature.backbone.", "encoder.global_feature.conv.")
+        for name, w in src["model"].items():
+            if name == "encoder.local_feature.proj.weight":  # appearance columns at zero
+                assert torch.equal(weights[name][:, -w.shape[1] :], w)
+            elif not name.startswith(own):
+                assert torch.equal(weights[name], w), name
+        pretrained = EfficientNetLite0(pretrained=True).state_dict()
+        for name, w in pretrained.items():
+            assert torch.equal(weights[f"encoder.global_feature.backbone.{name}"], w), name
+        conv = weights["encoder.global_feature.conv.weight"]
+        assert conv.shape[1] == EfficientNetLite0.out_channels
+        assert t.init["not_taken"] == [
+            "encoder.global_feature.backbone",
+            "encoder.global_feature.conv",
+        ]
+    finally:
+        close_trainer(t)
