@@ -42,9 +42,10 @@ class PeriodicEval:
         return CrestAgent(policy, image_size=size, perception=self.detector)
 
     def validate(self, policy: Any) -> dict[str, Any]:
-        """Greedy SR/SPL/DTS on the first ``eval_episodes`` of the val list (spread over kinds)."""
+        """Greedy SR/SPL/DTS on the first ``eval_episodes`` of ``cfg.eval_split`` (the room val
+        list spread over kinds, or the house val list one episode per house)."""
         if self._episodes is None:
-            self._episodes = episode_list("val", self.cfg.eval_episodes)
+            self._episodes = episode_list(self.cfg.eval_split, self.cfg.eval_episodes)
             self.targets.watch_val_list(self._episodes)
         rng_state = torch.get_rng_state()
         records = run_episodes(self.env(), self.agent(policy), self._episodes)

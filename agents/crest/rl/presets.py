@@ -17,6 +17,10 @@ from mjnav.catalog import stream_kinds
 #: train scenes): the ``quick`` preset learns on these.
 QUICK_SCENES: tuple[str, ...] = ("bathroom_07", "bathroom_13", "bedroom_20", "kitchen_01")
 
+#: Fixed episode lists the periodic eval may score (``mjnav.episodes``): the room val list, or
+#: the house val list for an agent trained on houses. Test lists only ever give final scores.
+EVAL_SPLITS = ("val", "houses:val")
+
 #: The detector whose backbone is the CPU presets' frozen global-feature CNN.
 DETECTOR = "models/perception/detector64.pt"
 
@@ -143,6 +147,11 @@ class TrainConfig:
     eval_every: int = option(100, "val eval (keeps best.pt) every this many updates; 0 = never")
     eval_episodes: int = option(40, "fixed val episodes of the periodic eval")
     eval_max_steps: int | None = option(None, "step limit of the periodic eval (None: the env's)")
+    eval_split: str = option(
+        "val",
+        "fixed list of the periodic eval (and of best.pt): val (rooms) or houses:val (a house "
+        "agent); never a test list",
+    )
     record_every: int = option(200, "record a sampled episode to train.rrd every this many updates")
     log_every: int = option(1, "write scalars every this many updates")
     torch_threads: int | None = option(
@@ -247,6 +256,11 @@ class TrainConfig:
             raise ValueError(
                 "lr_decay decays over the budget; give total_steps, total_episodes or "
                 "time_limit_min"
+            )
+        if self.eval_split not in EVAL_SPLITS:
+            raise ValueError(
+                f"eval_split must be one of {list(EVAL_SPLITS)} (test lists are for the final "
+                f"score, never for choosing a checkpoint), got {self.eval_split!r}"
             )
         if self.vectorization not in ("async", "sync"):
             raise ValueError(f"vectorization must be async or sync, got {self.vectorization!r}")

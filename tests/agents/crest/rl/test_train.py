@@ -381,3 +381,47 @@ def test_training_on_a_stream_of_new_rooms(tmp_path, monkeypatch):
     assert ckpt.load(out / "last.pt")["env"]["scenes"] == ["procedural:bathroom"]
     with pytest.raises(ValueError, match="--pin-scenes false"):
         presets.TrainConfig(scenes="procedural", pin_scenes=True)
+
+
+def test_periodic_eval_on_the_house_val_list(tmp_path, monkeypatch):
+    """``--eval-split houses:val`` (a house agent): the periodic eval replays the first episodes
+    of the house val list (one per house), and best.pt is chosen on them; a test list is
+    refused, since it must never choose a checkpoint."""
+    from mjnav.env import ObjectNavEnv
+    from mjnav.episodes import episode_list
+
+    scenes: list[str] = []
+    real = ObjectNavEnv.reset
+
+    def reset(self, *a, **k):
+        out = real(self, *a, **k)
+        scenes.append(out[1]["scene"])
+        return out
+
+    monkeypatch.setattr(ObjectNavEnv, "reset", reset)
+    argv = list(TINY_TRAIN_ARGV)
+    argv[argv.index("--eval-every") + 1] = "1"
+    out = tmp_path / "run"
+    code = train.main(
+        [
+            *argv,
+            "--out",
+            str(out),
+            "--total-steps",
+            "16",
+            "--eval-split",
+            "houses:val",
+            "--eval-episodes",
+            "2",
+            "--eval-max-steps",
+            "3",
+        ]
+    )
+    assert code == 0
+    houses = [e.scene for e in episode_list("houses:val", 2)]
+    assert len(set(houses)) == 2 and all(h.startswith("house_p") for h in houses)
+    assert [s for s in scenes if s.startswith("house_p")] == houses  # one eval (one update)
+    assert len([r for r in _log_rows(out) if r["val_success"]]) == 1
+    assert ckpt.load(out / "best.pt")["train_config"]["eval_split"] == "houses:val"
+    with pytest.raises(ValueError, match="test lists are for the final score"):
+        presets.TrainConfig(eval_split="houses:test")
