@@ -17,7 +17,8 @@ with ``s + i``), the three autoreset modes, infos batched with ``_key`` masks (`
 
 A worker that dies (killed, a crash in the renderer, an exception) raises ``WorkerDiedError``
 naming the worker, its envs and why; with ``max_restarts`` > 0 it is replaced instead, its envs
-start fresh episodes, and that step reports them truncated with ``infos["restarted"]`` set.
+start fresh episodes (seeded from each env's last reset seed plus 1 000 003 x the restart
+count), and that step reports them truncated with ``infos["restarted"]`` set.
 """
 
 from __future__ import annotations
@@ -311,6 +312,8 @@ class ObjectNavVectorEnv(VectorEnv):
             for k, sp in observation_space.spaces.items()
         }
         self._autoreset = np.zeros(num_envs, bool)
+        #: Each env's seed at its last seeded reset (None: never seeded), for replaced workers.
+        self._seeds: list[int | None] = [None] * num_envs
         # One group of envs per process; with share_main (or no workers) this process steps
         # the first group itself while the workers step theirs.
         groups = min(num_envs, num_workers + int(share_main or num_workers == 0))
@@ -453,8 +456,13 @@ class ObjectNavVectorEnv(VectorEnv):
         )
         self.workers[w] = self._start(w)
         self._gather([w], restart=False)
-        # Fresh episodes, seeded from the restart count (reproducible given the same deaths).
-        seeds = [1_000_003 * self.restarts + i for i in range(len(sl))]
+        # Fresh episodes, seeded from each env's last reset seed (its index where it had none)
+        # and the restart count: reproducible given the same deaths, and still the run's own
+        # stream (a trainer's seed and rank are in those seeds; a stream's rooms follow them).
+        seeds = [
+            (i if self._seeds[i] is None else self._seeds[i]) + 1_000_003 * self.restarts
+            for i in sl
+        ]
         self.workers[w]["conn"].send(("reset", (seeds, None, None)))
         self._gather([w], restart=False)
 
@@ -563,6 +571,9 @@ class ObjectNavVectorEnv(VectorEnv):
             (seeds[sl.start : sl.stop], options, m)
             for sl, m in zip(self.slices, masks, strict=True)
         ]
+        for i, s in enumerate(seeds):
+            if s is not None and (mask is None or mask[i]):
+                self._seeds[i] = int(s)
         replies, _ = self._each("reset", args)
         infos = self._batch_infos(
             [

@@ -98,6 +98,15 @@ def _resolve_config(args: argparse.Namespace) -> tuple[TrainConfig, dict[str, An
             + ", ".join(f"{f}={getattr(saved, f)!r}" for f in changed)
             + "; start a new --out instead"
         )
+    changed = [f for f in presets.EVAL_LIST_FIELDS if getattr(cfg, f) != getattr(saved, f)]
+    if changed:
+        raise ckpt.CheckpointError(
+            f"cannot resume {path} with a different {', '.join(changed)}: its best.pt was "
+            "chosen on "
+            + ", ".join(f"{f}={getattr(saved, f)!r}" for f in changed)
+            + ", and a resume compares new scores with that one; keep them, or start a new "
+            "--out (--init-from its last.pt) to choose on another list"
+        )
     return cfg, doc
 
 

@@ -178,13 +178,21 @@ def test_a_killed_worker_is_named_or_replaced():
         envs.close()
     envs = ObjectNavVectorEnv(3, num_workers=2, share_main=False, max_restarts=1, **KW)
     try:
-        envs.reset(seed=0)
+        envs.reset(seed=40)
         os.kill(envs.worker_pids()[0], signal.SIGKILL)
         with pytest.warns(RuntimeWarning, match=r"env worker 0 \(envs 0-1\) died .*SIGKILL"):
             obs, _, term, trunc, infos = envs.step(np.array([1, 1, 1]))
         assert infos["restarted"].tolist() == [True, True, False]
         assert trunc.tolist() == [True, True, False] and not term.any()
-        assert obs["rgb"][:2].std() > 5  # the fresh episodes' first frames
+        # The fresh episodes' first frames: seeded from each env's own reset seed (40, 41) and
+        # the restart count, so a run's seed still decides them.
+        single = gym.make(mjnav.ENV_ID, **KW)
+        try:
+            for i in (0, 1):
+                want, _ = single.reset(seed=40 + i + 1_000_003)
+                np.testing.assert_array_equal(obs["rgb"][i], want["rgb"])
+        finally:
+            single.close()
         envs.step(np.array([1, 1, 1]))  # the replaced worker steps on
     finally:
         envs.close()

@@ -316,7 +316,10 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
     global-feature backbone (``model.backbone``, e.g. the pretrained ``efficientnet_lite0``
     for the paper's ImageNet feature) takes everything but that backbone and the 1x1 conv
     after it, which keep their own start (the backbone its pretrained weights, the conv a
-    fresh draw). The optimiser, counters and RNG start fresh: this is a new run, not a resume.
+    fresh draw); measured, that start collapses the policy (agents/crest/README.md), so it
+    is for experiments, not a recipe. A frozen backbone loaded from a file
+    (``backbone_weights``) keeps the run's file, never the source's copy of another file.
+    The optimiser, counters and RNG start fresh: this is a new run, not a resume.
 
     Returns:
         What the run records about its start (path, sha256, variant and step of the source,
@@ -332,13 +335,16 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
         )
     src, dst = doc["model"], policy.state_dict()
     from_gt = doc["env"].get("perception", "gt") == "gt"
-    source_backbone = doc.get("train_config", {}).get("model", {}).get("backbone")
-    other_backbone = source_backbone is not None and source_backbone != policy.config.backbone
-    kept_own = sorted(n for n in dst if other_backbone and n.startswith(_GLOBAL_FEATURE_OWN))
+    # The resolved config (a preset's defaults included), not the run's overrides alone.
+    other_backbone = model_config(doc).backbone != policy.config.backbone
+    own = _GLOBAL_FEATURE_OWN if other_backbone else ()
+    if not other_backbone and policy.config.freeze_backbone and policy.config.backbone_weights:
+        # A frozen backbone is its weights file, never learnt: the run's own file defines it
+        # (the same tensors as the source's when both name the same file).
+        own = (_GLOBAL_FEATURE_OWN[0],)
+    kept_own = sorted(n for n in dst if own and n.startswith(own))
     missing = sorted(set(dst) - set(src) - set(kept_own))
-    extra = sorted(
-        n for n in set(src) - set(dst) if not (other_backbone and n.startswith(_GLOBAL_FEATURE_OWN))
-    )
+    extra = sorted(n for n in set(src) - set(dst) if not (own and n.startswith(own)))
     if missing or extra:
         raise CheckpointError(
             f"--init-from {path} is another network: it lacks {missing[:3]} and has {extra[:3]} "
@@ -378,5 +384,11 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
         "variant": doc["variant"],
         "step": int(doc.get("step", 0)),
         "perception": doc["env"].get("perception", "gt"),
-        "not_taken": [p.rstrip(".") for p in _GLOBAL_FEATURE_OWN] if kept_own else [],
+        "not_taken": [p.rstrip(".") for p in own if _differs(src, dst, p)],
     }
+
+
+def _differs(src: dict[str, torch.Tensor], dst: dict[str, torch.Tensor], prefix: str) -> bool:
+    """Whether the weights under `prefix` of the run's network are not the source's."""
+    names = [n for n in dst if n.startswith(prefix)]
+    return any(n not in src or not torch.equal(src[n], dst[n]) for n in names)

@@ -27,6 +27,9 @@ VAL_TARGET_WINDOW = 15
 VAL_TARGET_MIN_EPISODES = 10
 #: ... and kept only for categories with this many distinct episodes in the eval's list (the
 #: evals replay the same episodes: one hard episode failed ten times is not a lost target).
+#: On the house val list (``--eval-split houses:val``, targets drawn from whole houses) the
+#: first 40 episodes spread over 20 categories, and only 4 reach it: there the training
+#: episodes' watch (``TARGET_WINDOW``) is the one that covers the categories.
 VAL_TARGET_MIN_DISTINCT = 3
 
 

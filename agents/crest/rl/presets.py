@@ -96,8 +96,8 @@ class TrainConfig:
         "of from scratch; optimiser and counters start fresh. A ground-truth run's checkpoint "
         "starts a learned-perception run too: the appearance inputs start at zero weight; a "
         "network with another global-feature backbone (--model backbone=efficientnet_lite0 "
-        "backbone_weights=None) takes all but that backbone and its 1x1 conv "
-        "(agents.crest.rl.checkpoint.initialise)",
+        "--model backbone_weights=None) takes all but that backbone and its 1x1 conv, a start "
+        "measured to collapse the policy (agents.crest.rl.checkpoint.initialise)",
     )
     max_episode_steps: int | None = option(
         None, "step limit per episode (None: 100, 200 in living rooms)"
@@ -355,6 +355,10 @@ STRUCTURAL_FIELDS: tuple[str, ...] = (
     "perception",
     "init_from",
 )
+
+#: Fields that fix the list ``best.pt`` is chosen on: a resume keeps them, so that the restored
+#: best score and the new ones are scores of one list.
+EVAL_LIST_FIELDS: tuple[str, ...] = ("eval_split", "eval_episodes", "eval_max_steps")
 
 
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:

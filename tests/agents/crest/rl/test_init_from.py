@@ -162,5 +162,41 @@ def test_a_run_with_the_pretrained_global_backbone_takes_all_but_that_feature(gt
             "encoder.global_feature.backbone",
             "encoder.global_feature.conv",
         ]
+        # A source whose backbone is its preset's default (no --model override: the paper
+        # preset's resnet18, say) is told apart by its resolved config, not its overrides.
+        bare = dict(src, train_config={**src["train_config"], "model": {}})
+        bare_path = ckpt.save(tmp_path / "bare.pt", bare)
+        assert ckpt.initialise(t.policy, bare_path, "crest")["not_taken"] == t.init["not_taken"]
+    finally:
+        close_trainer(t)
+    assert train.main([*argv, *model]) == 0  # and it trains
+    assert ckpt.load(out / "last.pt")["step"] == 16
+
+
+def test_a_frozen_backbone_keeps_the_run_s_own_weights_file(gt_run, tmp_path):
+    """A frozen backbone is its ``backbone_weights`` file: a run that names another file than
+    its source's keeps its own file's weights, and says so; the same file gives the source's
+    tensors and nothing is reported."""
+    other = random_detector(seed=5).save(tmp_path / "other.pt")
+    argv = [*TINY, "--out", str(tmp_path / "r"), "--total-steps", "16", "--init-from", str(gt_run)]
+    src = ckpt.load(gt_run)["model"]
+    prefix = "encoder.global_feature.backbone."
+    t = trainer_from([*argv, "--model", f"backbone_weights={other}"])
+    try:
+        mine = {n: w for n, w in t.policy.state_dict().items() if n.startswith(prefix)}
+        assert mine and any(not torch.equal(w, src[n]) for n, w in mine.items())
+        from agents.crest.perception import Detector
+
+        detector = Detector.load(other).net.state_dict()
+        for n, w in mine.items():
+            assert torch.equal(w, detector[f"backbone.{n[len(prefix) :]}"]), n
+        assert t.init["not_taken"] == ["encoder.global_feature.backbone"]
+    finally:
+        close_trainer(t)
+    t = trainer_from(argv)  # the source's own file
+    try:
+        assert t.init["not_taken"] == []
+        weights = t.policy.state_dict()
+        assert all(torch.equal(weights[n], w) for n, w in src.items() if n.startswith(prefix))
     finally:
         close_trainer(t)

@@ -228,6 +228,12 @@ def test_resume_with_another_variant_or_model_is_a_clear_error(tmp_path, capsys)
         == 2
     )
     assert "different model" in capsys.readouterr().err
+    # best.pt's list: the restored best score and new ones must be scores of one list.
+    savn = [*TINY, "--variant", "savn", "--out", str(out), "--resume"]
+    for flag, value in (("--eval-split", "houses:val"), ("--eval-episodes", "7")):
+        assert train.main([*savn, flag, value]) == 2
+        err = capsys.readouterr().err
+        assert f"different {flag[2:].replace('-', '_')}" in err and "best.pt was chosen" in err
     assert train.main([*TINY, "--out", str(tmp_path / "none"), "--resume"]) == 2
     assert "not found" in capsys.readouterr().err
 
@@ -421,7 +427,9 @@ def test_periodic_eval_on_the_house_val_list(tmp_path, monkeypatch):
     houses = [e.scene for e in episode_list("houses:val", 2)]
     assert len(set(houses)) == 2 and all(h.startswith("house_p") for h in houses)
     assert [s for s in scenes if s.startswith("house_p")] == houses  # one eval (one update)
-    assert len([r for r in _log_rows(out) if r["val_success"]]) == 1
-    assert ckpt.load(out / "best.pt")["train_config"]["eval_split"] == "houses:val"
+    (row,) = [r for r in _log_rows(out) if r["val_success"]]
+    best = ckpt.load(out / "best.pt")
+    assert best["train_config"]["eval_split"] == "houses:val"
+    assert best["best_val"]["success"] == pytest.approx(float(row["val_success"]))
     with pytest.raises(ValueError, match="test lists are for the final score"):
         presets.TrainConfig(eval_split="houses:test")
