@@ -91,22 +91,24 @@ def _resolve_config(args: argparse.Namespace) -> tuple[TrainConfig, dict[str, An
     if "model" in overrides:
         overrides["model"] = {**saved.model, **overrides["model"]}
     cfg = dataclasses.replace(saved, **overrides)
-    changed = [f for f in presets.STRUCTURAL_FIELDS if getattr(cfg, f) != getattr(saved, f)]
-    if changed:
-        raise ckpt.CheckpointError(
-            f"cannot resume {path} with a different {', '.join(changed)}: the checkpoint is "
-            + ", ".join(f"{f}={getattr(saved, f)!r}" for f in changed)
-            + "; start a new --out instead"
-        )
-    changed = [f for f in presets.EVAL_LIST_FIELDS if getattr(cfg, f) != getattr(saved, f)]
-    if changed:
-        raise ckpt.CheckpointError(
-            f"cannot resume {path} with a different {', '.join(changed)}: its best.pt was "
-            "chosen on "
-            + ", ".join(f"{f}={getattr(saved, f)!r}" for f in changed)
-            + ", and a resume compares new scores with that one; keep them, or start a new "
-            "--out (--init-from its last.pt) to choose on another list"
-        )
+    # (fields, what the saved values are, what to do instead): the checkpoint fixes them.
+    fixed = (
+        (presets.STRUCTURAL_FIELDS, "the checkpoint is", "; start a new --out instead"),
+        (
+            presets.EVAL_LIST_FIELDS,
+            "its best.pt was chosen on",
+            ", and a resume compares new scores with that one; keep them, or start a new "
+            "--out (--init-from its last.pt) to choose on another list",
+        ),
+    )
+    for fields, saved_as, instead in fixed:
+        changed = [f for f in fields if getattr(cfg, f) != getattr(saved, f)]
+        if changed:
+            raise ckpt.CheckpointError(
+                f"cannot resume {path} with a different {', '.join(changed)}: {saved_as} "
+                + ", ".join(f"{f}={getattr(saved, f)!r}" for f in changed)
+                + instead
+            )
     return cfg, doc
 
 

@@ -342,9 +342,9 @@ def initialise(policy: CrestPolicy, path: str | os.PathLike[str], variant: str) 
         # A frozen backbone is its weights file, never learnt: the run's own file defines it
         # (the same tensors as the source's when both name the same file).
         own = (_GLOBAL_FEATURE_OWN[0],)
-    kept_own = sorted(n for n in dst if own and n.startswith(own))
+    kept_own = sorted(n for n in dst if n.startswith(own))  # startswith(()) is False
     missing = sorted(set(dst) - set(src) - set(kept_own))
-    extra = sorted(n for n in set(src) - set(dst) if not (own and n.startswith(own)))
+    extra = sorted(n for n in set(src) - set(dst) if not n.startswith(own))
     if missing or extra:
         raise CheckpointError(
             f"--init-from {path} is another network: it lacks {missing[:3]} and has {extra[:3]} "
