@@ -9,6 +9,7 @@ random | oracle | PKG.MODULE:NAME``).
 
 from __future__ import annotations
 
+import functools
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -17,11 +18,13 @@ from agents.crest.rl.envs import OBSERVATIONS
 from mjnav.commands.evaluate import build_parser
 from mjnav.episodes.scoring import (
     TRAIN_SAMPLE_SEED,
+    check_picklable,
     episode_list,
     evaluate_reference,
     format_result,
     make_scoring_env,
     score,
+    score_in_workers,
     write_json,
 )
 
@@ -52,6 +55,7 @@ def evaluate(
     sample: bool = False,
     name: str | None = None,
     progress_bar: bool = False,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Run one agent over a fixed episode list; the summary (``mjnav eval --json``'s document).
 
@@ -67,6 +71,9 @@ def evaluate(
         sample: Sample actions instead of greedy (a diagnostic, not the protocol).
         name: Row name (default: the variant, or the agent kind).
         progress_bar: Show a tqdm bar (episodes done, successes) on stderr.
+        workers: Processes that replay the list, split by scene, each loading the checkpoint
+            with this process's torch thread count (``mjnav.episodes.scoring.score_in_workers``):
+            a greedy checkpoint's row is the same for any number.
 
     Raises:
         ValueError: bad split or scenes, or an unreadable checkpoint (``CheckpointError``).
@@ -82,14 +89,16 @@ def evaluate(
             seed=seed,
             name=name,
             progress_bar=progress_bar,
+            workers=workers,
         )
     if agent_kind != "checkpoint":
         raise ValueError(f"unknown agent {agent_kind!r}; valid: checkpoint, random, oracle")
     if not checkpoint:
         raise ValueError("agent 'checkpoint' needs a checkpoint path")
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
     import torch
 
-    from agents.crest.agent import load_agent
     from agents.crest.repo import file_sha256
     from agents.crest.rl import checkpoint as ckpt
 
@@ -98,16 +107,27 @@ def evaluate(
     learned = doc["env"].get("perception", "gt") != "gt"
     observations = ("rgb", "target") if learned else OBSERVATIONS
     eps = episode_list(split, episodes, train_scenes=scenes or doc["env"]["scenes"])
-    env = make_scoring_env(observations, int(doc["env"]["render_size"]), max_steps)
-    try:
-        torch.manual_seed(seed)
-        agent = load_agent(checkpoint, env, deterministic=not sample)
-        name = name or f"{doc['variant']}{' sampled' if sample else ''}"
-        result = score(
-            env, agent, eps, name=name, split=split, max_steps=max_steps, progress_bar=progress_bar
-        )
-    finally:
-        env.close()
+    name = name or f"{doc['variant']}{' sampled' if sample else ''}"
+    build = functools.partial(
+        _build_checkpoint_agent,
+        checkpoint,
+        observations,
+        int(doc["env"]["render_size"]),
+        max_steps,
+        seed,
+        sample,
+        torch.get_num_threads(),
+    )
+    run = dict(name=name, split=split, max_steps=max_steps, progress_bar=progress_bar)
+    if workers > 1:
+        check_picklable(build, checkpoint)
+        result = score_in_workers(build, eps, workers=workers, **run)
+    else:
+        env, agent = build()
+        try:
+            result = score(env, agent, eps, **run)
+        finally:
+            env.close()
     return {
         **result,
         "agent": agent_kind,
@@ -118,6 +138,31 @@ def evaluate(
         "step": int(doc.get("step", 0)),
         "observations": list(observations),
     }
+
+
+def _build_checkpoint_agent(
+    checkpoint: str,
+    observations: tuple[str, ...],
+    render_size: int,
+    max_steps: int | None,
+    seed: int,
+    sample: bool,
+    threads: int,
+) -> tuple[Any, Any]:
+    """The scoring env and the checkpoint's agent in it (``evaluate``'s builder: in this
+    process, or in each worker with the caller's torch thread count)."""
+    import torch
+
+    from agents.crest.agent import load_agent
+
+    torch.set_num_threads(threads)
+    env = make_scoring_env(observations, render_size, max_steps)
+    try:
+        torch.manual_seed(seed)
+        return env, load_agent(checkpoint, env, deterministic=not sample)
+    except BaseException:
+        env.close()
+        raise
 
 
 def main(argv: list[str] | None = None, prog: str = PROG) -> int:

@@ -92,6 +92,14 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
         action="store_true",
         help="write --json on one line, no spaces (how the rows in docs/results/ are stored)",
     )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=1,
+        help="processes that replay the list, split by scene, each with its own env and agent "
+        "(default 1; up to the cores: the same row for a greedy checkpoint or the oracle, "
+        "while the random agent and --sample draw per process)",
+    )
     p.add_argument("--name", default=None, help="row name in the table")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     return p
@@ -127,6 +135,7 @@ def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
             sample=args.sample,
             name=args.name,
             progress_bar=not args.quiet,
+            workers=args.workers,
         )
     if args.sample:
         raise ValueError("--sample is for a checkpoint")
@@ -143,6 +152,7 @@ def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
             seed=args.seed,
             name=args.name,
             progress_bar=not args.quiet,
+            workers=args.workers,
         )
     result = evaluate_agent(
         agent,
@@ -156,6 +166,7 @@ def _run(args: argparse.Namespace, agent: str) -> dict[str, Any]:
         seed=args.seed,
         agent_kwargs=kwargs,
         progress_bar=not args.quiet,
+        workers=args.workers,
     )
     result["agent"] = agent
     return result
@@ -175,6 +186,9 @@ def main(argv: list[str] | None = None, prog: str = PROG) -> int:
         return 2
     if args.episodes is not None and args.episodes < 1:
         print("error: --episodes must be >= 1", file=sys.stderr)
+        return 2
+    if args.workers < 1:
+        print(f"error: --workers must be >= 1, got {args.workers}", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
     try:

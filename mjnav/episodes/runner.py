@@ -1,13 +1,20 @@
-"""The one loop that runs an agent through an episode, and its batch form over an episode list."""
+"""The one loop that runs an agent through an episode, and its batch forms over an episode list:
+in this process (``run_episodes``), or split by scene across processes
+(``run_episodes_parallel``)."""
 
 from __future__ import annotations
 
+import multiprocessing
+import pickle
+import queue as queue_module
+import traceback
 from collections.abc import Callable, Sequence
 from typing import Any, Protocol, TypedDict
 
 import gymnasium as gym
 
 from mjnav.catalog import kind_of
+from mjnav.rules import DEFAULT_MAX_STEPS
 
 
 class Agent(Protocol):
@@ -108,13 +115,172 @@ def run_episodes(
     order = sorted(range(len(episodes)), key=lambda i: episodes[i].scene)
     records: list[dict[str, Any] | None] = [None] * len(episodes)
     for i in order:
-        ep = episodes[i]
-        rec = run_episode(env, agent, options=ep.reset_options())
-        rec = {"episode_id": ep.episode_id, **rec, "optimal_length": int(ep.optimal_length)}
+        rec = replay(env, agent, episodes[i])
         records[i] = rec
         if progress is not None:
             progress(rec)
     return [r for r in records if r is not None]
+
+
+def replay(env: gym.Env, agent: Agent, episode: Any) -> dict[str, Any]:
+    """One episode of a list replayed: its record, with the list's ``episode_id`` first and the
+    list's ``optimal_length`` (the env does not compute it when scoring)."""
+    rec = run_episode(env, agent, options=episode.reset_options())
+    return {"episode_id": episode.episode_id, **rec, "optimal_length": int(episode.optimal_length)}
+
+
+#: ``build()``: a fresh env and the agent that acts in it, made in the process that replays.
+Builder = Callable[[], tuple[gym.Env, Agent]]
+
+
+class EvalWorkerError(RuntimeError):
+    """A process of ``run_episodes_parallel`` died without an exception to pass on (killed, out
+    of memory, a crash in native code)."""
+
+
+def scene_shares(episodes: Sequence[Any], workers: int) -> list[list[int]]:
+    """Indices of ``episodes`` for each of ``workers`` processes, whole scenes to a share (a scene
+    compiles once in the process that plays it), balanced by what an episode can cost: its
+    kind's step limit (a living room's 200 steps weigh twice a kitchen's 100). The heaviest
+    scenes go first, each to the lightest share so far (ties: the lower share; scenes in name
+    order), so the split depends on the list and ``workers`` only. Empty shares are dropped."""
+    by_scene: dict[str, list[int]] = {}
+    for i, ep in enumerate(episodes):
+        by_scene.setdefault(ep.scene, []).append(i)
+    weight = {
+        scene: len(ids) * DEFAULT_MAX_STEPS.get(kind_of(scene), 100)
+        for scene, ids in by_scene.items()
+    }
+    shares: list[list[int]] = [[] for _ in range(workers)]
+    load = [0] * workers
+    for scene in sorted(by_scene, key=lambda s: (-weight[s], s)):
+        lightest = min(range(workers), key=lambda w: (load[w], w))
+        shares[lightest].extend(by_scene[scene])
+        load[lightest] += weight[scene]
+    return [sorted(share) for share in shares if share]
+
+
+def run_episodes_parallel(
+    build: Builder,
+    episodes: Sequence[Any],
+    workers: int,
+    *,
+    progress: Callable[[dict[str, Any]], None] | None = None,
+) -> list[dict[str, Any]]:
+    """``run_episodes`` over ``workers`` processes, each with its own env and agent from
+    ``build`` (``scene_shares`` splits the list by scene). The records are the ones
+    ``run_episodes`` gives, in the list's order: identical for an agent whose actions depend on
+    its episode alone (a greedy checkpoint, the oracle); an agent that draws from one random
+    stream across episodes (the random agent, a sampled checkpoint) draws per process, so its
+    records depend on ``workers``.
+
+    Processes start with ``spawn`` (no GL context or torch thread pool is inherited), so
+    ``build`` must pickle: a module-level function or a ``functools.partial`` of one.
+    ``workers=1`` runs in this process.
+
+    Raises:
+        ValueError: ``workers < 1``.
+        EvalWorkerError: a process died without an exception (its exit code named). An
+            exception in a process is raised here again (its traceback in the message when it
+            does not pickle); the other processes are stopped either way, and on Ctrl-C.
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    shares = scene_shares(episodes, workers)
+    if len(shares) <= 1:
+        env, agent = build()
+        try:
+            return run_episodes(env, agent, episodes, progress=progress)
+        finally:
+            env.close()
+    ctx = multiprocessing.get_context("spawn")
+    inbox = ctx.Queue()
+    procs = [
+        ctx.Process(
+            target=_replay_share,
+            args=(build, w, [(i, episodes[i]) for i in share], inbox),
+            name=f"mjnav-eval-{w}",
+            daemon=True,
+        )
+        for w, share in enumerate(shares)
+    ]
+    records: list[dict[str, Any] | None] = [None] * len(episodes)
+    done_by = [0] * len(procs)
+    running = set(range(len(procs)))
+    try:
+        for p in procs:
+            p.start()
+        while running:
+            try:
+                kind, w, payload = inbox.get(timeout=0.5)
+            except queue_module.Empty:
+                for w in sorted(running):
+                    if procs[w].exitcode is not None:
+                        _check_alive(procs[w], w, inbox, shares, done_by)
+                continue
+            if kind == "record":
+                i, rec = payload
+                records[i] = rec
+                done_by[w] += 1
+                if progress is not None:
+                    progress(rec)
+            elif kind == "done":
+                running.discard(w)
+            else:  # "error": the exception, or its traceback when it does not pickle
+                if isinstance(payload, BaseException):
+                    raise payload
+                raise EvalWorkerError(f"eval worker {w} failed:\n{payload}")
+    finally:
+        for p in procs:
+            if p.is_alive():
+                p.terminate()
+        for p in procs:
+            p.join(timeout=10)
+        inbox.close()
+    return [r for r in records if r is not None]
+
+
+def _check_alive(
+    proc: Any, w: int, inbox: Any, shares: list[list[int]], done_by: list[int]
+) -> None:
+    """Raise for a process that exited without saying "done" (after a last look at the queue:
+    what it put there just before it exited may still be in the pipe)."""
+    try:
+        item = inbox.get(timeout=1.0)
+    except queue_module.Empty:
+        item = None
+    if item is not None:
+        inbox.put(item)  # not lost: the main loop reads it next (this process is the only reader)
+        return
+    raise EvalWorkerError(
+        f"eval worker {w} (pid {proc.pid}) died with exit code {proc.exitcode} after "
+        f"{done_by[w]} of its {len(shares[w])} episodes"
+        + (" (killed by a signal: out of memory?)" if (proc.exitcode or 0) < 0 else "")
+    )
+
+
+def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: Any) -> None:
+    """A process of ``run_episodes_parallel``: replay ``share`` (grouped by scene), one message
+    per record, then "done"; an exception is sent instead (pickled when it pickles)."""
+    try:
+        env, agent = build()
+        try:
+            for i, ep in sorted(share, key=lambda item: item[1].scene):
+                outbox.put(("record", w, (i, replay(env, agent, ep))))
+        finally:
+            env.close()
+        outbox.put(("done", w, None))
+    except KeyboardInterrupt:  # Ctrl-C reaches the whole process group; the parent reports it
+        pass
+    except BaseException as err:  # everything goes to the parent
+        where = traceback.format_exc()
+        err.add_note(f"(in eval worker {w}; its traceback:)\n{where}")
+        try:
+            pickle.dumps(err)
+            payload: Any = err
+        except Exception:  # an exception that does not pickle: its text
+            payload = where
+        outbox.put(("error", w, payload))
 
 
 def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:

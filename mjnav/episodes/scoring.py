@@ -15,8 +15,10 @@ says otherwise (docs/spec.md §6).
 
 from __future__ import annotations
 
+import functools
 import json
 import math
+import pickle
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -26,7 +28,7 @@ import gymnasium as gym
 
 from mjnav.catalog import kind_of, resolve_scenes, stream_kinds
 from mjnav.episodes.lists import HOUSE_LISTS, generate, load
-from mjnav.episodes.runner import run_episodes, spread
+from mjnav.episodes.runner import Builder, run_episodes, run_episodes_parallel, spread
 from mjnav.fileio import atomic_write
 
 #: Seed of the train-split sample (the shipped val/test lists use mjnav.episodes.SEED).
@@ -119,11 +121,48 @@ def score(
         ``mjnav.metrics.summarize_by_kind`` of the records, plus ``split``, ``name``,
         ``max_steps`` and ``records``.
     """
+    return _scored(
+        lambda progress: run_episodes(env, agent, episodes, progress=progress),
+        len(episodes),
+        name=name,
+        split=split,
+        max_steps=max_steps,
+        progress_bar=progress_bar,
+    )
+
+
+def score_in_workers(
+    build: Builder,
+    episodes: Sequence[Any],
+    *,
+    workers: int,
+    name: str,
+    split: str,
+    max_steps: int | None = None,
+    progress_bar: bool = False,
+) -> dict[str, Any]:
+    """``score`` with the episodes split by scene across ``workers`` processes, each replaying
+    its share with the env and agent that ``build`` makes there (``run_episodes_parallel``: the
+    same records for an agent whose actions depend on its episode alone)."""
+    return _scored(
+        lambda progress: run_episodes_parallel(build, episodes, workers, progress=progress),
+        len(episodes),
+        name=name,
+        split=split,
+        max_steps=max_steps,
+        progress_bar=progress_bar,
+    )
+
+
+def _scored(
+    run: Any, n: int, *, name: str, split: str, max_steps: int | None, progress_bar: bool
+) -> dict[str, Any]:
+    """The summary of the records that ``run(progress)`` returns, with a bar over ``n``."""
     from mjnav.metrics import summarize_by_kind
 
-    bar = ProgressBar(len(episodes), f"eval {split}") if progress_bar else None
+    bar = ProgressBar(n, f"eval {split}") if progress_bar else None
     try:
-        records = run_episodes(env, agent, episodes, progress=bar)
+        records = run(bar)
     finally:
         if bar is not None:
             bar.close()
@@ -134,6 +173,22 @@ def score(
         "max_steps": max_steps,
         "records": records,
     }
+
+
+def check_picklable(build: Builder, what: Any) -> None:
+    """Refuse, before any process starts, a ``build`` that cannot be sent to a worker.
+
+    Raises:
+        ValueError: it does not pickle (a lambda, a local class, an open handle...).
+    """
+    try:
+        pickle.dumps(build)
+    except Exception as err:
+        raise ValueError(
+            f"workers > 1 sends the agent to each worker process, and {what!r} does not pickle "
+            f"({type(err).__name__}: {err}); give a spec ('random', 'oracle', 'checkpoint:PATH', "
+            "'PKG.MODULE:NAME'), a module-level factory or class, or workers=1"
+        ) from None
 
 
 def evaluate_agent(
@@ -149,6 +204,7 @@ def evaluate_agent(
     seed: int = 0,
     agent_kwargs: dict[str, Any] | None = None,
     progress_bar: bool = False,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Score any agent on a fixed episode list, with the env's limits: the Table 1 row.
 
@@ -169,13 +225,18 @@ def evaluate_agent(
         seed: Seed of the random agent.
         agent_kwargs: Keyword arguments for a factory or a ``PKG.MODULE:NAME`` spec.
         progress_bar: A tqdm bar on stderr.
+        workers: Processes that replay the list, split by scene, each with its own env and
+            agent (``run_episodes_parallel``): a greedy or deterministic agent scores exactly as
+            with 1; the random agent and a sampled checkpoint draw per process. The agent
+            must pickle for more than 1 (a spec, a module-level factory or class).
 
     Returns:
         SR, SPL, the L>=5 SR and SPL, DTS and N overall, ``per_kind`` (the same per scene
         kind), ``split``, ``name``, ``max_steps`` and one record per episode.
 
     Raises:
-        ValueError: a bad split, scenes or agent.
+        ValueError: a bad split, scenes, agent or ``workers``, or an agent that does not
+            pickle with ``workers > 1``.
     """
     import importlib
 
@@ -192,18 +253,52 @@ def evaluate_agent(
             seed=seed,
             name=name,
             progress_bar=progress_bar,
+            workers=workers,
         )
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
     eps = episode_list(split, episodes, train_scenes=scenes)
-    env = make_scoring_env(observations, render_size, max_steps)
+    build = functools.partial(
+        _build_actor, agent, tuple(observations), render_size, max_steps, seed, agent_kwargs
+    )
+    name = name or (agent if isinstance(agent, str) else None)
+    name = name or getattr(agent, "__name__", None)
+    if workers > 1:
+        check_picklable(build, agent)
+        return score_in_workers(
+            build,
+            eps,
+            workers=workers,
+            name=name or type(agent).__name__,
+            split=split,
+            max_steps=max_steps,
+            progress_bar=progress_bar,
+        )
+    env, actor = build()
     try:
-        actor = _actor(agent, env, seed, agent_kwargs)
-        name = name or (agent if isinstance(agent, str) else None)
-        name = name or getattr(agent, "__name__", None) or type(actor).__name__
+        name = name or type(actor).__name__
         return score(
             env, actor, eps, name=name, split=split, max_steps=max_steps, progress_bar=progress_bar
         )
     finally:
         env.close()
+
+
+def _build_actor(
+    agent: Any,
+    observations: tuple[str, ...],
+    render_size: int,
+    max_steps: int | None,
+    seed: int,
+    agent_kwargs: dict[str, Any] | None,
+) -> tuple[gym.Env, Any]:
+    """The scoring env and what acts in it (``evaluate_agent``'s builder, in each worker)."""
+    env = make_scoring_env(observations, render_size, max_steps)
+    try:
+        return env, _actor(agent, env, seed, agent_kwargs)
+    except BaseException:
+        env.close()
+        raise
 
 
 def _actor(agent: Any, env: gym.Env, seed: int, agent_kwargs: dict[str, Any] | None) -> Any:
@@ -243,10 +338,13 @@ def evaluate_reference(
     seed: int = 0,
     name: str | None = None,
     progress_bar: bool = False,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """The random or oracle agent's row, in the layout of a checkpoint's (``mjnav eval``).
 
     They need no image: the env renders only ``target`` (``size`` only sizes the camera).
+    ``workers`` as in ``evaluate_agent`` (the oracle's row is the same for any number; the
+    random agent's draws are per process).
 
     Raises:
         ValueError: ``kind`` is not ``random`` or ``oracle``, or a bad split or scenes.
@@ -264,6 +362,7 @@ def evaluate_reference(
         name=name,
         seed=seed,
         progress_bar=progress_bar,
+        workers=workers,
     )
     return {
         **result,

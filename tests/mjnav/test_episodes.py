@@ -164,3 +164,21 @@ def test_a_list_naming_a_house_outside_the_fixed_sets_is_refused(tmp_path):
 
     with pytest.raises(BadFileError, match="house_p5000"):
         read(path)
+
+
+def test_scene_shares_split_a_list_by_whole_scenes_and_evenly():
+    from mjnav.catalog import kind_of
+    from mjnav.episodes.runner import scene_shares
+    from mjnav.rules import DEFAULT_MAX_STEPS
+
+    eps = episodes.load("val")
+    for workers in (1, 2, 3, 7, 40):
+        shares = scene_shares(eps, workers)
+        assert sorted(i for s in shares for i in s) == list(range(len(eps)))  # each once
+        assert len(shares) == min(workers, 20)  # 20 val scenes: no empty share
+        scenes = [{eps[i].scene for i in s} for s in shares]
+        assert all(not (a & b) for k, a in enumerate(scenes) for b in scenes[k + 1 :])
+        # balanced by step limits: within one scene's weight (50 living-room episodes of 200)
+        loads = [sum(DEFAULT_MAX_STEPS[kind_of(eps[i].scene)] for i in s) for s in shares]
+        assert max(loads) - min(loads) <= 50 * 200
+        assert scene_shares(eps, workers) == shares  # the list and the count decide

@@ -148,6 +148,17 @@ def test_checkpoint_eval_on_train_and_val(tiny_checkpoint, tmp_path):
     assert train_scenes <= {"bathroom_07", "bedroom_20"}
 
 
+def test_a_checkpoint_scores_the_same_in_two_worker_processes(tiny_checkpoint):
+    # A greedy checkpoint's actions depend on its episode alone: the list split by scene over
+    # two processes gives the records of one, in the list's order.
+    kw = {"split": "val", "episodes": 4, "max_steps": 6}
+    one = evaluate.evaluate("checkpoint", checkpoint=str(tiny_checkpoint), **kw)
+    two = evaluate.evaluate("checkpoint", checkpoint=str(tiny_checkpoint), workers=2, **kw)
+    assert len({r["scene"] for r in one["records"]}) == 4  # so both processes play
+    assert two["records"] == one["records"]
+    assert two["checkpoint_sha256"] == one["checkpoint_sha256"]
+
+
 def test_eval_errors_are_clear(tmp_path, capsys):
     assert evaluate.main(["--split", "val"]) == 2
     assert "--checkpoint" in capsys.readouterr().err

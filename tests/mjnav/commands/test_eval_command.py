@@ -14,6 +14,8 @@ from mjnav.cli import main
 from mjnav.episodes.registry import make_agent, parse_agent_kwargs
 
 USER_AGENTS = '''
+import os
+
 import mjnav
 
 
@@ -42,6 +44,17 @@ def no_act(env):
 
 def buggy(env):
     raise TypeError("a bug inside the factory")
+
+
+class Dies:
+    """Ends its process at its first action, as a crash in native code would."""
+
+    def act(self, obs, info):
+        os._exit(3)
+
+
+def dies(env):
+    return Dies()
 
 
 NOT_CALLABLE = 3
@@ -114,6 +127,41 @@ def test_eval_refuses_what_does_not_fit_clearly(user_module, capsys, spec, kwarg
 def test_a_bug_inside_a_factory_reaches_the_user_as_it_is(user_module):
     with pytest.raises(TypeError, match="a bug inside the factory"):
         mjnav.evaluate_agent(f"{user_module}:buggy", episodes=1, render_size=32, max_steps=2)
+
+
+def test_two_worker_processes_give_the_rows_of_one(user_module, tmp_path):
+    # The oracle and a deterministic user agent act on their episode alone: the same records,
+    # in the list's order, whichever process played them.
+    for agent, extra in (("oracle", []), (f"{user_module}:make", ["--agent-kwargs", "patience=2"])):
+        docs = []
+        for workers in ("1", "2"):
+            out = tmp_path / f"{workers}.json"
+            argv = ["eval", "--agent", agent, *extra, *SHORT, "--workers", workers]
+            assert main([*argv, "--json", str(out)]) == 0
+            docs.append(json.loads(out.read_text()))
+        assert docs[0]["records"] == docs[1]["records"], agent
+        assert len({r["scene"] for r in docs[0]["records"]}) == 4
+
+
+def test_a_worker_that_dies_is_named_and_a_bug_in_one_reaches_the_user(user_module):
+    kw = {"episodes": 4, "render_size": 32, "max_steps": 3, "workers": 2}
+    with pytest.raises(mjnav.episodes.runner.EvalWorkerError, match="died with exit code 3"):
+        mjnav.evaluate_agent(f"{user_module}:dies", **kw)
+    with pytest.raises(TypeError, match="a bug inside the factory") as raised:
+        mjnav.evaluate_agent(f"{user_module}:buggy", **kw)
+    assert any("in eval worker" in note for note in raised.value.__notes__)
+
+
+def test_workers_refuse_what_cannot_reach_a_process(user_module, capsys):
+    import importlib
+
+    mod = importlib.import_module(user_module)
+    with pytest.raises(ValueError, match="does not pickle"):
+        mjnav.evaluate_agent(lambda env: mod.Forward(env), episodes=2, workers=2)
+    with pytest.raises(ValueError, match="workers must be >= 1"):
+        mjnav.evaluate_agent("random", episodes=2, workers=0)
+    assert main(["eval", "--agent", "random", *SHORT, "--workers", "0"]) == 2
+    assert "--workers must be >= 1, got 0" in capsys.readouterr().err
 
 
 def test_train_scenes_as_a_comma_separated_list(capsys):
