@@ -175,8 +175,10 @@ def run_episodes_parallel(
     records depend on ``workers``.
 
     Processes start with ``spawn`` (no GL context or torch thread pool is inherited), so
-    ``build`` must pickle: a module-level function or a ``functools.partial`` of one.
-    ``workers=1`` runs in this process.
+    ``build`` must pickle (a module-level function or a ``functools.partial`` of one), and a
+    script that calls this needs Python's usual ``if __name__ == "__main__":`` guard. They are
+    not daemons, so an agent may start processes of its own. ``workers=1`` runs in this
+    process.
 
     Raises:
         ValueError: ``workers < 1``.
@@ -200,7 +202,6 @@ def run_episodes_parallel(
             target=_replay_share,
             args=(build, w, [(i, episodes[i]) for i in share], inbox),
             name=f"mjnav-eval-{w}",
-            daemon=True,
         )
         for w, share in enumerate(shares)
     ]
@@ -231,11 +232,15 @@ def run_episodes_parallel(
                     raise payload
                 raise EvalWorkerError(f"eval worker {w} failed:\n{payload}")
     finally:
-        for p in procs:
+        started = [p for p in procs if p.pid is not None]
+        for p in started:
             if p.is_alive():
                 p.terminate()
-        for p in procs:
+        for p in started:
             p.join(timeout=10)
+            if p.is_alive():  # deaf to SIGTERM (stuck in native code)
+                p.kill()
+                p.join()
         inbox.close()
     return [r for r in records if r is not None]
 
