@@ -23,7 +23,6 @@ from mjnav.episodes.scoring import (
     evaluate_reference,
     format_result,
     make_scoring_env,
-    score,
     score_in_workers,
     write_json,
 )
@@ -95,8 +94,6 @@ def evaluate(
         raise ValueError(f"unknown agent {agent_kind!r}; valid: checkpoint, random, oracle")
     if not checkpoint:
         raise ValueError("agent 'checkpoint' needs a checkpoint path")
-    if workers < 1:
-        raise ValueError(f"workers must be >= 1, got {workers}")
     import torch
 
     from agents.crest.repo import file_sha256
@@ -118,16 +115,18 @@ def evaluate(
         sample,
         torch.get_num_threads(),
     )
-    run = dict(name=name, split=split, max_steps=max_steps, progress_bar=progress_bar)
     if workers > 1:
         check_picklable(build, checkpoint)
-        result = score_in_workers(build, eps, workers=workers, **run)
-    else:
-        env, agent = build()
-        try:
-            result = score(env, agent, eps, **run)
-        finally:
-            env.close()
+    # One worker builds and scores in this process (``run_episodes_parallel``).
+    result = score_in_workers(
+        build,
+        eps,
+        workers=workers,
+        name=name,
+        split=split,
+        max_steps=max_steps,
+        progress_bar=progress_bar,
+    )
     return {
         **result,
         "agent": agent_kind,
