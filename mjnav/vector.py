@@ -29,6 +29,7 @@ import itertools
 import multiprocessing as mp
 import os
 import signal
+import time
 import traceback
 import warnings
 from collections.abc import Callable, Sequence
@@ -43,6 +44,32 @@ from gymnasium.vector.utils import batch_space
 #: What the pipes carry back for a step: rewards, terminated, truncated, and per env the info
 #: dicts to add in order (``_add_info``), as ``SyncVectorEnv`` adds them.
 _StepReply = tuple[np.ndarray, np.ndarray, np.ndarray, list[list[dict[str, Any]]]]
+
+
+#: How often a wait for the workers wakes to count its own time (seconds).
+_WAKE_S = 1.0
+
+
+def _wait_awake(objects: list[Any], timeout_s: float) -> list[Any]:
+    """Like ``multiprocessing.connection.wait(objects, timeout_s)``, counting only awake time.
+
+    The monotonic clock runs on while this process is stopped (Ctrl-Z, ``kill -STOP`` of the
+    process group, a job scheduler's suspend), so one long wait would take a pause longer than
+    ``timeout_s`` for hung workers that were stopped with it, and kill them on resume. Waiting
+    in slices of ``_WAKE_S`` and counting at most a slice each time leaves out the time spent
+    stopped: a worker is called hung only after ``timeout_s`` in which this process was awake.
+    """
+    from multiprocessing.connection import wait
+
+    waited = 0.0
+    while waited < timeout_s:
+        step = min(_WAKE_S, timeout_s - waited)
+        start = time.monotonic()
+        ready = wait(objects, timeout=step)
+        if ready:
+            return ready
+        waited += min(time.monotonic() - start, step)
+    return []
 
 
 class WorkerDiedError(RuntimeError):
@@ -228,6 +255,8 @@ class ObjectNavVectorEnv(VectorEnv):
             arrays (False: valid until the next ``step`` or ``reset``).
         max_restarts: Dead workers replaced in all before ``WorkerDiedError`` is raised.
         timeout_s: A worker silent this long is taken as hung (killed, then as a dead one).
+            Only time in which this process was awake counts: a stopped job (Ctrl-Z, then
+            ``fg``) resumes with its workers.
         context: The multiprocessing start method (``spawn``: GL contexts do not survive a fork).
         env_fn: A picklable factory ``env_fn(index=i) -> gym.Env`` for env ``i`` (default: the
             ObjectNav env made with ``env_kwargs``); give ``observation_space`` and
@@ -276,6 +305,10 @@ class ObjectNavVectorEnv(VectorEnv):
             raise ValueError(
                 f"autoreset_mode must be one of {allowed}, got {autoreset_mode!r}"
             ) from None
+        if isinstance(max_restarts, bool) or not isinstance(max_restarts, int) or max_restarts < 0:
+            raise ValueError(f"max_restarts must be an int >= 0, got {max_restarts!r}")
+        if isinstance(timeout_s, bool) or not isinstance(timeout_s, int | float) or timeout_s <= 0:
+            raise ValueError(f"timeout_s must be a number of seconds > 0, got {timeout_s!r}")
         if env_kwargs.get("max_episode_steps", 0) is None:  # make_vec's "no limit"
             del env_kwargs["max_episode_steps"]
         if env_fn is None:
@@ -402,15 +435,13 @@ class ObjectNavVectorEnv(VectorEnv):
 
     def _gather(self, ws: list[int], restart: bool = True) -> tuple[dict[int, Any], list[int]]:
         """Replies of workers ``ws``; returns them and the workers that died (replaced)."""
-        from multiprocessing.connection import wait
-
         replies: dict[int, Any] = {}
         dead: list[tuple[int, str]] = []
         pending = set(ws)
         while pending:
             objs = {self.workers[w]["conn"]: w for w in pending}
             objs.update({self.workers[w]["proc"].sentinel: w for w in pending})
-            ready = wait(list(objs), timeout=self.timeout_s)
+            ready = _wait_awake(list(objs), self.timeout_s)
             if not ready:  # hung: treat every pending worker as dead
                 for w in pending:
                     self.workers[w]["proc"].kill()

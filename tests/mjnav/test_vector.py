@@ -7,6 +7,9 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
+import sys
+import time
 
 import gymnasium as gym
 import numpy as np
@@ -144,6 +147,8 @@ def test_copy_false_returns_views_that_the_next_step_overwrites():
         ({"render_size": 0}, ValueError, "render_size"),
         ({"scenes": "nowhere"}, ValueError, "nowhere"),
         ({"env_fn": mjnav.vector.make_objectnav}, TypeError, "observation_space"),
+        ({"timeout_s": 0}, ValueError, "timeout_s must be a number of seconds > 0"),
+        ({"max_restarts": -1}, ValueError, "max_restarts must be an int >= 0"),
     ],
 )
 def test_bad_settings_fail_in_this_process_with_what_is_allowed(kwargs, error, match):
@@ -196,3 +201,60 @@ def test_a_killed_worker_is_named_or_replaced():
         envs.step(np.array([1, 1, 1]))  # the replaced worker steps on
     finally:
         envs.close()
+
+
+def test_a_stopped_worker_is_taken_as_hung_and_replaced():
+    envs = ObjectNavVectorEnv(2, num_workers=1, share_main=False, max_restarts=1, timeout_s=2, **KW)
+    try:
+        envs.reset(seed=3)
+        os.kill(envs.worker_pids()[0], signal.SIGSTOP)
+        hung = r"env worker 0 \(envs 0-1\) died \(no reply \(hung\)\)"
+        with pytest.warns(RuntimeWarning, match=hung):
+            _, _, _, trunc, infos = envs.step(np.array([1, 1]))
+        assert infos["restarted"].tolist() == [True, True] and trunc.all()
+        assert envs.restarts == 1
+    finally:
+        envs.close()
+
+
+#: A child that steps a one-worker vector env (2 s hang timeout) for 8 s, then prints its restarts.
+_STEPPER = """
+import time, numpy as np
+from mjnav.vector import ObjectNavVectorEnv
+envs = ObjectNavVectorEnv(2, num_workers=1, share_main=False, timeout_s=2, max_restarts=3,
+                          scenes=["bathroom_07", "kitchen_01"], render_size=32, step_limit=6)
+envs.reset(seed=0)
+print("ready", flush=True)
+start, steps = time.monotonic(), 0
+while time.monotonic() - start < 8:
+    envs.step(np.array([1, 1]))
+    steps += 1
+print(envs.restarts, steps, flush=True)
+envs.close()
+"""
+
+
+def test_a_job_stopped_longer_than_the_timeout_resumes_with_its_workers():
+    # Ctrl-Z then fg, or `kill -STOP` of the process group: the parent and its worker stop
+    # together, and the 5 s pause (longer than the 2 s timeout) is not the worker's silence.
+    child = subprocess.Popen(
+        [sys.executable, "-c", _STEPPER],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    try:
+        assert child.stdout.readline().strip() == "ready", child.stderr.read()
+        time.sleep(1.0)  # the parent is waiting on its worker nearly all the time
+        os.killpg(child.pid, signal.SIGSTOP)
+        time.sleep(5.0)
+        os.killpg(child.pid, signal.SIGCONT)
+        out, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:
+            os.killpg(child.pid, signal.SIGKILL)
+    assert child.returncode == 0, err
+    restarts, steps = map(int, out.split())
+    assert restarts == 0 and "died" not in err, err
+    assert steps > 0
