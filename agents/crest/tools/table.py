@@ -6,7 +6,10 @@ SPL over all episodes and over those with an optimal length of at least 5) plus 
 distance to success (DTS), with one indented row per scene kind under each method
 (``--overall``: none; ``--kinds NAME``: under that row only). ``--targets`` prints a second
 table instead: the SR of every row per target category, from the files' episode records (a
-policy can lose one target while its overall SR hides it). All files must come from one
+policy can lose one target while its overall SR hides it). ``--paired BASE`` prints a third:
+each row's SR against the row named BASE, paired episode by episode (the difference, its
+standard error, the episodes gained and lost), the figure to quote when two checkpoints are
+compared on one list. All files must come from one
 split and step limit, so that the rows compare; the tool refuses a mix. Writing the tables of
 ``docs/results.md`` by hand from JSON invites typos: this prints them from the files instead
 (``docs/results/`` holds the files of its tables).
@@ -115,6 +118,47 @@ def format_targets(rows: Sequence[tuple[str, Mapping[str, Any]]]) -> str:
     return "\n".join(lines)
 
 
+def format_paired(rows: Sequence[tuple[str, Mapping[str, Any]]], base: str) -> str:
+    """Each row's SR minus that of row ``base``, paired over the same episodes.
+
+    Both rows ran the same episode list, so the per-episode differences ``d`` (each -1, 0 or
+    +1) carry the comparison: the table gives their mean, its standard error
+    ``std(d, ddof=1) / sqrt(n)`` (far smaller than an unpaired one, as most episodes agree),
+    and the episodes gained (row succeeds, base fails) and lost. Rows must share one split,
+    step limit and episode count (``_common``) and the same episode ids.
+    """
+    split, limit = _common(rows)
+    ids = {}
+    for name, r in rows:
+        recs = r.get("records") or []
+        if not recs or any("episode_id" not in rec for rec in recs):
+            raise TableError(f"{name}: the result has no episode records with ids (--json)")
+        ids[name] = {rec["episode_id"]: bool(rec["success"]) for rec in recs}
+    if base not in ids:
+        raise TableError(f"--paired names no row: {base!r}; the rows are {sorted(ids)}")
+    ref = ids[base]
+    lines = [
+        f"| against {base} ({split} list, {limit}) | SR | SR difference | standard error "
+        "| gained | lost |",
+        "| --- |" + " ---: |" * 5,
+    ]
+    for name, r in rows:
+        if name == base:
+            continue
+        mine = ids[name]
+        if mine.keys() != ref.keys():
+            raise TableError(f"{name} and {base} ran different episodes: no pairing")
+        d = [int(mine[k]) - int(ref[k]) for k in ref]
+        n = len(d)
+        mean = sum(d) / n
+        se = math.sqrt(sum((x - mean) ** 2 for x in d) / (n - 1) / n) if n > 1 else math.nan
+        gained, lost = d.count(1), d.count(-1)
+        lines.append(
+            f"| {name} | {_num(r['success'])} | {mean:+.3f} | {_num(se)} | {gained} | {lost} |"
+        )
+    return "\n".join(lines)
+
+
 def _line(label: str, r: Mapping[str, Any]) -> str:
     cells = [_num(r.get(k)) for k, _ in COLUMNS] + [
         _num(r.get("dts"), 2),
@@ -164,6 +208,13 @@ def main(argv: list[str] | None = None) -> int:
         action="store_true",
         help="instead: SR per target category, one column per row (from the episode records)",
     )
+    p.add_argument(
+        "--paired",
+        metavar="BASE",
+        default="",
+        help="instead: each row's SR against row BASE, paired episode by episode (difference, "
+        "standard error, episodes gained and lost)",
+    )
     args = p.parse_args(argv)
     try:
         rows = [load_row(a) for a in args.rows]
@@ -174,7 +225,11 @@ def main(argv: list[str] | None = None) -> int:
         if args.bold and args.bold not in names:
             raise TableError(f"--bold names no row: {args.bold!r}; the rows are {sorted(names)}")
         per_kind: bool | set[str] = not args.overall if args.kinds is None else set(args.kinds)
-        if args.targets:
+        if args.targets and args.paired:
+            raise TableError("--targets and --paired are two tables: give one")
+        if args.paired:
+            print(format_paired(rows, args.paired))
+        elif args.targets:
             print(format_targets(rows))
         else:
             print(format_markdown(rows, per_kind=per_kind, bold=args.bold))

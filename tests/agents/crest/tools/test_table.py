@@ -14,6 +14,7 @@ def _result(path, split="val", max_steps=None, succeed_in="bathroom"):
     """A result as `mjnav eval --json` writes it, from real metrics over 4 episode records."""
     records = [
         {
+            "episode_id": f"{split}/{kind}_01/0",
             "scene": f"{kind}_01",
             "target": "Book" if kind == "bedroom" else "Sink",
             "success": kind == succeed_in,
@@ -94,3 +95,26 @@ def test_targets_gives_each_rows_sr_per_target_category(tmp_path, capsys):
     (tmp_path / "bare.json").write_text(json.dumps(bare))
     assert table.main([f"bare={tmp_path / 'bare.json'}", "--targets"]) == 2
     assert "no episode records" in capsys.readouterr().err
+
+
+def test_paired_gives_the_difference_its_standard_error_and_the_episodes_gained_and_lost(
+    tmp_path, capsys
+):
+    a = _result(tmp_path / "a.json")  # succeeds in the bathroom only
+    b = _result(tmp_path / "b.json", succeed_in="bedroom")  # in the bedroom only
+    c = _result(tmp_path / "c.json")  # the same episodes as a
+    assert table.main([f"a={a}", f"b={b}", f"c={c}", "--paired", "a"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("| against a (val list, 4 episodes")
+    # b - a per episode: 0, 0, +1, -1: mean 0, sd sqrt(2/3), se sqrt(2/3)/2 = 0.408
+    assert lines[2] == "| b | 0.250 | +0.000 | 0.408 | 1 | 1 |"
+    assert lines[3] == "| c | 0.250 | +0.000 | 0.000 | 0 | 0 |"
+    assert table.main([f"a={a}", f"b={b}", "--paired", "z"]) == 2
+    assert "--paired names no row: 'z'" in capsys.readouterr().err
+    other = json.loads(b.read_text())
+    other["records"][0]["episode_id"] = "val/elsewhere/0"
+    (tmp_path / "o.json").write_text(json.dumps(other))
+    assert table.main([f"a={a}", f"o={tmp_path / 'o.json'}", "--paired", "a"]) == 2
+    assert "ran different episodes" in capsys.readouterr().err
+    assert table.main([f"a={a}", f"b={b}", "--paired", "a", "--targets"]) == 2
+    assert "give one" in capsys.readouterr().err
