@@ -34,6 +34,7 @@ import traceback
 import warnings
 from collections.abc import Callable, Sequence
 from copy import deepcopy
+from multiprocessing.connection import wait
 from typing import Any
 
 import gymnasium as gym
@@ -59,8 +60,6 @@ def _wait_awake(objects: list[Any], timeout_s: float) -> list[Any]:
     in slices of ``_WAKE_S`` and counting at most a slice each time leaves out the time spent
     stopped: a worker is called hung only after ``timeout_s`` in which this process was awake.
     """
-    from multiprocessing.connection import wait
-
     waited = 0.0
     while waited < timeout_s:
         step = min(_WAKE_S, timeout_s - waited)

@@ -218,11 +218,10 @@ def test_a_stopped_worker_is_taken_as_hung_and_replaced():
 
 
 #: A child that steps a one-worker vector env (2 s hang timeout) for 8 s, then prints its restarts.
-_STEPPER = """
+_STEPPER = f"""
 import time, numpy as np
 from mjnav.vector import ObjectNavVectorEnv
-envs = ObjectNavVectorEnv(2, num_workers=1, share_main=False, timeout_s=2, max_restarts=3,
-                          scenes=["bathroom_07", "kitchen_01"], render_size=32, step_limit=6)
+envs = ObjectNavVectorEnv(2, num_workers=1, share_main=False, timeout_s=2, max_restarts=3, **{KW!r})
 envs.reset(seed=0)
 print("ready", flush=True)
 start, steps = time.monotonic(), 0
