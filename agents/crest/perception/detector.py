@@ -8,10 +8,19 @@
 
 A row has the ground-truth layout (``mjnav.observations.detections``): score, x1, y1, x2, y2
 (normalised), area fraction of the category's largest connected region in the predicted
-category map; a detection is a row with score >= 0.5 (the score is the mean predicted
-probability of the category over that region). Categories without a predicted pixel give a row
-of zeros and a zero appearance vector. Images of another size are resized to the detector's
-(area interpolation), as the agent resizes its own inputs.
+category map (with a box head: of its largest instance, below); a detection is a row with
+score >= 0.5 (the score is the mean predicted probability of the category over that region).
+
+With a box head (``DetectorConfig.box_head``) every pixel of the category map also predicts
+its instance's box, and a row is the category's largest instance as the ground truth's is: the
+largest group of the category's pixels whose boxes agree (IoU above ``AGREE_IOU`` with the
+box that most of them agree with), its box the group's extent. The predicted boxes only group
+the pixels: their mean box scored 0.06 mAP below the group's extent on val (docs/perception.md,
+detector64f), where a box a pixel off costs a small target its IoU of 0.5.
+
+Categories without a predicted pixel give a row of zeros and a zero appearance vector. Images
+of another size are resized to the detector's (area interpolation), as the agent resizes its
+own inputs.
 """
 
 from __future__ import annotations
@@ -27,7 +36,7 @@ from scipy import ndimage
 from torch import Tensor
 
 from agents.crest.model.global_feature import rgb_to_input
-from agents.crest.perception.model import DetectorConfig, DetectorNet
+from agents.crest.perception.model import DetectorConfig, DetectorNet, box_edges
 
 #: ``format`` of a detector file (weights and config only; loads with ``weights_only=True``).
 FORMAT = "mjnav-detector"
@@ -35,6 +44,46 @@ FORMAT = "mjnav-detector"
 SCORE_THRESHOLD = 0.5
 #: 8-connectivity for the connected regions (an occluder often cuts an object diagonally).
 _EIGHT = np.ones((3, 3), dtype=bool)
+#: With a box head, two pixels belong to one instance when their boxes overlap by more (IoU):
+#: chosen on val (detector64f's val mAP@0.5 at 0.2, 0.3, 0.4, 0.5: 0.399, 0.397, 0.390, 0.368).
+AGREE_IOU = 0.2
+#: With a box head, the vote for a category's largest instance samples at most this many of its
+#: pixels (evenly, in raster order); membership is then decided for every pixel.
+VOTE_PIXELS = 256
+
+
+def _iou(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """IoU of every box of ``a`` [P, 4] with every box of ``b`` [Q, 4] (x1, y1, x2, y2)."""
+    x1 = np.maximum(a[:, None, 0], b[None, :, 0])
+    y1 = np.maximum(a[:, None, 1], b[None, :, 1])
+    x2 = np.minimum(a[:, None, 2], b[None, :, 2])
+    y2 = np.minimum(a[:, None, 3], b[None, :, 3])
+    inter = np.clip(x2 - x1, 0, None) * np.clip(y2 - y1, 0, None)
+    area = lambda r: np.clip(r[:, 2] - r[:, 0], 0, None) * np.clip(r[:, 3] - r[:, 1], 0, None)  # noqa: E731
+    union = area(a)[:, None] + area(b)[None, :] - inter
+    return inter / np.maximum(union, 1e-12)
+
+
+def largest_instance(boxes: np.ndarray) -> np.ndarray:
+    """Which of a category's pixels belong to its largest instance, from their predicted boxes.
+
+    The pixel whose box agrees (IoU > ``AGREE_IOU``) with the most others' (over an even sample
+    of ``VOTE_PIXELS``) names the instance; its members are the pixels whose box agrees with
+    that one's. Pixel counts stand for instance sizes, as in the ground truth's choice.
+
+    Args:
+        boxes: [P, 4] predicted boxes of the category's pixels (P >= 1).
+
+    Returns:
+        bool [P]: the members (the naming pixel always among them).
+    """
+    p = len(boxes)
+    sample = boxes if p <= VOTE_PIXELS else boxes[np.linspace(0, p - 1, VOTE_PIXELS).astype(int)]
+    votes = (_iou(sample, sample) > AGREE_IOU).sum(1)
+    centre = sample[int(np.argmax(votes))]  # the first on ties
+    members = _iou(boxes, centre[None])[:, 0] > AGREE_IOU
+    members |= np.all(boxes == centre, axis=1)  # a degenerate box agrees with itself
+    return members
 
 
 def _as_batch(rgb: Any) -> Tensor:
@@ -82,7 +131,9 @@ def rows_from_probs(probs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rows, regions
 
 
-def rows_from_logits(logits: Tensor) -> tuple[np.ndarray, list[dict[int, np.ndarray]]]:
+def rows_from_logits(
+    logits: Tensor, boxes: Tensor | None = None
+) -> tuple[np.ndarray, list[dict[int, np.ndarray]]]:
     """``rows_from_probs`` from full-resolution logits, computing the softmax only where needed.
 
     The labels are the logits' argmax (the softmax's, since it is monotonic), and a row's score
@@ -92,6 +143,10 @@ def rows_from_logits(logits: Tensor) -> tuple[np.ndarray, list[dict[int, np.ndar
 
     Args:
         logits: float [N, C + 1, H, W] (background last).
+        boxes: The box head's boxes at the same resolution, [N, 4, H, W] (``box_edges``), or
+            None. With them a row is the category's largest instance (``largest_instance``),
+            its box the members' extent; without, the category's largest connected region
+            and that region's extent.
 
     Returns:
         rows float32 [N, C, 6], and per frame {category: its region as a bool [H, W] mask}.
@@ -100,6 +155,7 @@ def rows_from_logits(logits: Tensor) -> tuple[np.ndarray, list[dict[int, np.ndar
     c = c1 - 1
     label_t = logits.argmax(1)
     label = label_t.numpy()
+    pixel_boxes = None if boxes is None else boxes.permute(0, 2, 3, 1).numpy()  # [N, H, W, 4]
     rows = np.zeros((n, c, 6), np.float32)
     regions: list[dict[int, np.ndarray]] = []
     for i in range(n):
@@ -107,10 +163,17 @@ def rows_from_logits(logits: Tensor) -> tuple[np.ndarray, list[dict[int, np.ndar
         fg = label[i] != c
         if fg.any():
             for cat in np.unique(label[i][fg]):
-                comps, k = ndimage.label(label[i] == cat, structure=_EIGHT)
-                counts = np.bincount(comps.ravel(), minlength=k + 1)[1:]
-                region = comps == int(np.argmax(counts)) + 1  # the largest (first on ties)
-                ys, xs = np.nonzero(region)
+                if pixel_boxes is None:
+                    comps, k = ndimage.label(label[i] == cat, structure=_EIGHT)
+                    counts = np.bincount(comps.ravel(), minlength=k + 1)[1:]
+                    region = comps == int(np.argmax(counts)) + 1  # the largest (first on ties)
+                    ys, xs = np.nonzero(region)
+                else:
+                    ys, xs = np.nonzero(label[i] == cat)
+                    members = largest_instance(pixel_boxes[i, ys, xs])
+                    ys, xs = ys[members], xs[members]
+                    region = np.zeros((h, w), bool)
+                    region[ys, xs] = True
                 pix = logits[i][:, torch.from_numpy(ys), torch.from_numpy(xs)]  # [C + 1, P]
                 score = pix.softmax(0)[int(cat)].mean()
                 rows[i, cat] = (
@@ -236,17 +299,18 @@ class Detector:
         return x
 
     @torch.inference_mode()
-    def _forward(self, rgb: Any) -> tuple[Tensor, Tensor, Tensor]:
-        """Logits at full resolution [N, 23, S, S], the appearance map (stride 2) and the
-        backbone map."""
-        logits, appearance, grid = self.net(self._input(rgb))
+    def _forward(self, rgb: Any) -> tuple[Tensor, Tensor, Tensor, Tensor | None]:
+        """Logits at full resolution [N, 23, S, S], the appearance map (stride 2), the
+        backbone map, and the box head's boxes at full resolution [N, 4, S, S] (or None)."""
+        out = self.net(self._input(rgb))
         s = self.config.image_size
-        full = F.interpolate(logits, size=(s, s), mode="bilinear", align_corners=False)
-        return full, appearance, grid
+        up = lambda t: F.interpolate(t, size=(s, s), mode="bilinear", align_corners=False)  # noqa: E731
+        boxes = None if out.boxes is None else box_edges(up(out.boxes))
+        return up(out.logits), out.appearance, out.grid, boxes
 
     def probabilities(self, rgb: Any) -> tuple[Tensor, Tensor]:
         """Per-pixel category probabilities [N, 23, S, S] and the appearance map at stride 2."""
-        logits, appearance, _ = self._forward(rgb)
+        logits, appearance, _, _ = self._forward(rgb)
         return logits.softmax(1), appearance
 
     @torch.inference_mode()
@@ -263,9 +327,9 @@ class Detector:
         """``predict``'s rows and appearance vectors, plus the backbone's stride-16 map
         [N, 256, S/16, S/16] (float32): the frozen global feature of an agent whose CNN is this
         detector's backbone (``CrestConfig.backbone_weights``), from the same forward pass."""
-        full, appearance, grid = self._forward(rgb)
+        full, appearance, grid, boxes = self._forward(rgb)
         s = self.config.image_size
-        rows, regions = rows_from_logits(full)
+        rows, regions = rows_from_logits(full, boxes)
         n, c = rows.shape[:2]
         a, h, w = appearance.shape[1:]
         feats = np.zeros((n, c, a), np.float32)

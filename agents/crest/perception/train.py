@@ -6,10 +6,12 @@
 Loss: per-pixel cross-entropy over the 22 categories and background (weighted by the fourth
 root of inverse pixel frequency: see ``class_weights``) plus a soft Dice term over
 the categories present in the batch (small objects would otherwise drown in background pixels),
-on logits upsampled to the image size. Augmentation: horizontal flips (no mjnav rule or label
-has a handedness). AdamW with a one-cycle schedule. ``last.pt`` (weights, optimiser, epoch, rng)
-is written atomically after every epoch (in ``--work``) and ``--resume`` continues from it;
-Ctrl-C loses at most the epoch in progress. The final file holds weights, config and meta only.
+on logits upsampled to the image size; with a box head (``--box-head``), plus a GIoU loss of
+every target pixel's predicted box against its instance's box (``box_loss``). Augmentation:
+horizontal flips (no mjnav rule or label has a handedness). AdamW with a one-cycle schedule.
+``last.pt`` (weights, optimiser, epoch, rng) is written atomically after every epoch (in
+``--work``) and ``--resume`` continues from it; Ctrl-C loses at most the epoch in progress. The
+final file holds weights, config and meta only.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import json
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +33,7 @@ from torch import Tensor
 from agents.crest.model.global_feature import rgb_to_input
 from agents.crest.perception import dataset
 from agents.crest.perception.detector import Detector
-from agents.crest.perception.model import BACKBONES, DetectorConfig, DetectorNet
+from agents.crest.perception.model import BACKBONES, DetectorConfig, DetectorNet, box_edges
 from agents.crest.repo import file_sha256, load_torch_file, source_commit
 from mjnav.fileio import BadFileError
 
@@ -86,6 +89,68 @@ def loss_fn(
     return ce + dice, {"ce": float(ce.detach()), "dice": float(dice.detach())}
 
 
+def instance_boxes(instance: Tensor) -> tuple[Tensor, Tensor, Tensor]:
+    """The box of the instance under every target pixel, as the ground truth boxes it.
+
+    Args:
+        instance: [N, H, W] target-instance id per pixel (ids per frame's scene), -1 elsewhere.
+
+    Returns:
+        the target pixels as a bool mask [N, H, W]; their instances' boxes [P, 4] (x1, y1, x2,
+        y2 normalised: ``mjnav.observations.detections``'s box of that instance); and a weight
+        per target pixel [P] summing to 1, ``1 / sqrt(instance pixels)`` before normalising, so
+        that a small instance weighs more than its pixel count alone would give it.
+    """
+    n, h, w = instance.shape
+    fg = instance >= 0
+    if not fg.any():
+        return fg, torch.zeros(0, 4), torch.zeros(0)
+    m = int(instance.max()) + 1
+    key = (torch.arange(n).view(n, 1, 1) * m + instance.long())[fg]  # one slot per instance
+    ys = torch.arange(h).view(1, h, 1).expand(n, h, w)[fg]
+    xs = torch.arange(w).view(1, 1, w).expand(n, h, w)[fg]
+    slots = n * m
+
+    def reduce(v: Tensor, how: str, start: int) -> Tensor:
+        return torch.full((slots,), start, dtype=torch.long).scatter_reduce(0, key, v, how)
+
+    x0, y0 = reduce(xs, "amin", w), reduce(ys, "amin", h)
+    x1, y1 = reduce(xs, "amax", -1), reduce(ys, "amax", -1)
+    boxes = torch.stack([x0[key] / w, y0[key] / h, (x1[key] + 1) / w, (y1[key] + 1) / h], 1)
+    weight = torch.bincount(key, minlength=slots)[key].float().rsqrt()
+    return fg, boxes.float(), weight / weight.sum()
+
+
+def giou(a: Tensor, b: Tensor) -> Tensor:
+    """Generalised IoU of paired boxes [P, 4] (x1, y1, x2, y2): IoU minus the share of the
+    smallest enclosing box that neither covers (Rezatofighi et al., 2019); 1 for equal boxes."""
+    iw = (torch.minimum(a[:, 2], b[:, 2]) - torch.maximum(a[:, 0], b[:, 0])).clamp_min(0)
+    ih = (torch.minimum(a[:, 3], b[:, 3]) - torch.maximum(a[:, 1], b[:, 1])).clamp_min(0)
+    inter = iw * ih
+    area = lambda r: (r[:, 2] - r[:, 0]).clamp_min(0) * (r[:, 3] - r[:, 1]).clamp_min(0)  # noqa: E731
+    union = area(a) + area(b) - inter
+    ew = torch.maximum(a[:, 2], b[:, 2]) - torch.minimum(a[:, 0], b[:, 0])
+    eh = torch.maximum(a[:, 3], b[:, 3]) - torch.minimum(a[:, 1], b[:, 1])
+    hull = (ew * eh).clamp_min(1e-12)
+    return inter / union.clamp_min(1e-12) - (hull - union) / hull
+
+
+def box_loss(raw: Tensor, instance: Tensor) -> Tensor:
+    """The box head's loss: ``1 - GIoU`` of each target pixel's box against its instance's,
+    weighted by ``instance_boxes`` (0 for a batch without a target pixel).
+
+    Args:
+        raw: The box head's outputs [N, 4, h, w] at any stride (upsampled to the image here).
+        instance: [N, H, W] target-instance ids, -1 elsewhere.
+    """
+    fg, target, weight = instance_boxes(instance)
+    if not len(weight):
+        return raw.sum() * 0.0
+    full = F.interpolate(raw, size=instance.shape[-2:], mode="bilinear", align_corners=False)
+    pred = box_edges(full).permute(0, 2, 3, 1)[fg]  # [P, 4]
+    return ((1.0 - giou(pred, target)) * weight).sum()
+
+
 def _save_state(path: Path, payload: dict[str, Any]) -> None:
     from mjnav.fileio import atomic_write
 
@@ -95,18 +160,29 @@ def _save_state(path: Path, payload: dict[str, Any]) -> None:
 
 @torch.no_grad()
 def val_loss(
-    net: DetectorNet, rgb: Tensor, target: Tensor, weight: Tensor, batch: int = 256
-) -> float:
-    """Mean loss over a held-out split (eval mode)."""
+    net: DetectorNet,
+    rgb: Tensor,
+    target: Tensor,
+    weight: Tensor,
+    batch: int = 256,
+    instance: Tensor | None = None,
+) -> dict[str, float]:
+    """Mean loss over a held-out split (eval mode): ``loss`` (the category loss, the number
+    logged before the box head existed) and, with ``instance`` and a box head, ``box``."""
     net.eval()
-    total, n = 0.0, 0
+    total, box, n = 0.0, 0.0, 0
     for i in range(0, len(rgb), batch):
-        logits = net(rgb_to_input(rgb[i : i + batch]))[0]
-        loss, _ = loss_fn(logits, target[i : i + batch], weight)
-        total += float(loss) * len(logits)
-        n += len(logits)
+        out = net(rgb_to_input(rgb[i : i + batch]))
+        loss, _ = loss_fn(out.logits, target[i : i + batch], weight)
+        total += float(loss) * len(out.logits)
+        if out.boxes is not None and instance is not None:
+            box += float(box_loss(out.boxes, instance[i : i + batch])) * len(out.logits)
+        n += len(out.logits)
     net.train()
-    return total / max(n, 1)
+    result = {"loss": total / max(n, 1)}
+    if net.config.box_head and instance is not None:
+        result["box"] = box / max(n, 1)
+    return result
 
 
 def _state(net: Any, opt: Any, sched: Any, epoch: int, run_args: dict[str, Any]) -> dict:
@@ -128,8 +204,8 @@ def _log(path: Path, row: dict[str, Any]) -> None:
     print(json.dumps(row), file=sys.stderr)
 
 
-def _frames(split: Any, config: DetectorConfig) -> tuple[torch.Tensor, torch.Tensor]:
-    """A split's rgb frames and per-pixel class targets.
+def _frames(split: Any, config: DetectorConfig) -> tuple[Tensor, Tensor, Tensor | None]:
+    """A split's rgb frames, per-pixel class targets and, for a box head, instance ids.
 
     Raises:
         ValueError: frames of another size than the config's.
@@ -137,7 +213,9 @@ def _frames(split: Any, config: DetectorConfig) -> tuple[torch.Tensor, torch.Ten
     size = int(split["size"])
     if config.image_size != size:
         raise ValueError(f"data is {size} px but the config wants {config.image_size}")
-    return torch.from_numpy(split["rgb"]), targets(split["segmentation"], config.num_categories)
+    instance = torch.from_numpy(split["instance"]) if config.box_head else None
+    rgb = torch.from_numpy(split["rgb"])
+    return rgb, targets(split["segmentation"], config.num_categories), instance
 
 
 def _resume(last: Path, net: Any, opt: Any, sched: Any, run_args: dict[str, Any]) -> int:
@@ -181,9 +259,11 @@ def _epoch(
     weight: torch.Tensor,
     batch_size: int,
     desc: str | None,
+    instance: Tensor | None = None,
 ) -> float:
     """One pass over the frames in a random order, half of each batch flipped left-right;
-    returns the running (exponential) train loss. ``desc``: a tqdm bar's label (None: no bar)."""
+    returns the running (exponential) train loss. ``desc``: a tqdm bar's label (None: no bar).
+    ``instance``: the frames' instance ids, for a box head's loss (added to the category's)."""
     steps = -(-len(rgb) // batch_size)
     order = torch.randperm(len(rgb))
     bar = None
@@ -198,8 +278,14 @@ def _epoch(
         flip = torch.rand(len(idx)) < 0.5
         x = torch.where(flip[:, None, None, None], x.flip(2), x)
         y = torch.where(flip[:, None, None], y.flip(2), y)
-        logits = net(rgb_to_input(x))[0]
-        loss, parts = loss_fn(logits, y, weight)
+        out = net(rgb_to_input(x))
+        loss, parts = loss_fn(out.logits, y, weight)
+        if instance is not None and out.boxes is not None:
+            inst = instance[idx]
+            inst = torch.where(flip[:, None, None], inst.flip(2), inst)
+            lb = box_loss(out.boxes, inst)
+            loss = loss + lb
+            parts["box"] = float(lb.detach())
         opt.zero_grad(set_to_none=True)
         loss.backward()
         opt.step()
@@ -228,6 +314,7 @@ def train(
     config: DetectorConfig | None = None,
     init_from: str | Path | None = None,
     backbone: str = "light",
+    box_head: bool = False,
 ) -> Detector:
     """Train a detector and write it to ``out``.
 
@@ -249,6 +336,8 @@ def train(
             meta and in ``last.pt``, so that ``--resume`` refuses another start.
         backbone: ``DetectorConfig.backbone`` of the default config (``efficientnet_lite0``:
             the ImageNet-pretrained trunk; ignored with ``config`` or ``init_from``).
+        box_head: Give the network a box head (``DetectorConfig.box_head``); with an
+            ``init_from`` detector that has none, the head starts fresh on its weights.
 
     Returns:
         The trained detector.
@@ -263,15 +352,23 @@ def train(
     tr, va = (dataset.load(data / f"{split}.npz") for split in ("train", "val"))
     start_from = Detector.load(init_from) if init_from is not None else None
     if start_from is not None:
-        if config is not None and config != start_from.config:
-            raise ValueError(f"init_from {init_from} has config {start_from.config}, not {config}")
-        config = start_from.config
-    config = config or DetectorConfig(image_size=int(tr["size"]), backbone=backbone)
-    (rgb, tgt), (vrgb, vtgt) = _frames(tr, config), _frames(va, config)
+        start = start_from.config
+        if box_head and not start.box_head:  # the head is added, on the detector's weights
+            start = replace(start, box_head=True)
+        if config is not None and config != start:
+            raise ValueError(f"init_from {init_from} has config {start}, not {config}")
+        config = start
+    config = config or DetectorConfig(
+        image_size=int(tr["size"]), backbone=backbone, box_head=box_head
+    )
+    (rgb, tgt, inst), (vrgb, vtgt, vinst) = _frames(tr, config), _frames(va, config)
     weight = class_weights(tgt, config.num_categories + 1)
     net = DetectorNet(config)
     if start_from is not None:
-        net.load_state_dict(start_from.net.state_dict())
+        missing, unexpected = net.load_state_dict(start_from.net.state_dict(), strict=False)
+        fresh = [k for k in missing if not k.startswith(("box_tower.", "boxes."))]
+        if fresh or unexpected:  # only an added box head may be missing from the file
+            raise ValueError(f"init_from {init_from}: weights missing {fresh}, extra {unexpected}")
     opt = torch.optim.AdamW(net.parameters(), lr=lr, weight_decay=1e-4)
     total = epochs * -(-len(rgb) // batch_size)
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=lr, total_steps=total, pct_start=0.15)
@@ -285,6 +382,8 @@ def train(
         "init_from": None
         if init_from is None
         else {"path": str(init_from), "sha256": file_sha256(init_from)},
+        # None without a box head (so a last.pt made before the option existed still resumes).
+        "box_head": True if config.box_head else None,
     }
     start = _resume(last, net, opt, sched, run_args) if resume else 0
     t_start = time.perf_counter()
@@ -293,14 +392,14 @@ def train(
     try:
         for epoch in range(start, epochs):
             desc = f"epoch {epoch + 1}/{epochs}" if progress else None
-            run = _epoch(net, opt, sched, rgb, tgt, weight, batch_size, desc)
-            vl = val_loss(net, vrgb, vtgt, weight)
+            run = _epoch(net, opt, sched, rgb, tgt, weight, batch_size, desc, inst)
+            vl = val_loss(net, vrgb, vtgt, weight, instance=vinst)
             _save_state(last, _state(net, opt, sched, epoch + 1, run_args))
             minutes = (time.perf_counter() - t_start) / 60
-            _log(
-                log_path,
-                {"epoch": epoch + 1, "train_loss": run, "val_loss": vl, "minutes": minutes},
-            )
+            row = {"epoch": epoch + 1, "train_loss": run, "val_loss": vl["loss"]}
+            if "box" in vl:
+                row["val_box_loss"] = vl["box"]
+            _log(log_path, {**row, "minutes": minutes})
     except KeyboardInterrupt:
         # last.pt already holds the last complete epoch; a half epoch would leave the one-cycle
         # schedule and the batch order out of step on resume, so it is not saved.
@@ -348,6 +447,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="light (the agent's CNN, from scratch; default) or efficientnet_lite0 (its "
         "ImageNet-pretrained trunk, from the agent extra's wheel)",
     )
+    p.add_argument(
+        "--box-head",
+        action="store_true",
+        help="add a per-pixel box head (a row's box is then its largest instance's, as the "
+        "ground truth's; with --init-from, the head starts fresh on that detector's weights)",
+    )
     args = p.parse_args(argv)
     for name in ("epochs", "batch_size", "threads"):
         if getattr(args, name) < 1:
@@ -365,6 +470,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             resume=args.resume,
             init_from=args.init_from,
             backbone=args.backbone,
+            box_head=args.box_head,
         )
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

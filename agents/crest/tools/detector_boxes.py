@@ -11,9 +11,19 @@ per category on val and test (docs/perception.md, "The box of a row"):
   1 / 2 pixels, labelled, and the largest merged region keeps the category's own pixels in it);
 - ``union``: every pixel of the category.
 
+Two ceilings read the ground truth's instance map (so no detector can use them) and say where
+the rest of the mAP is lost, with the same label map and scores:
+
+- ``instance*``: the row's pixels are the category's labelled pixels on the true instance that
+  has most of them (perfect grouping), its box their extent;
+- ``instance-box*``: the same row with the true instance's box (perfect grouping and boxes: what
+  a perfect box head, ``DetectorConfig.box_head``, would give on this label map).
+
+A detector with a box head adds ``box-head``: its own rows (``Detector.predict``).
+
 Scores are the mean softmax probability over the row's pixels, as in the detector. It prints one
-line per (split, mode), a per-category table, and the test mAP when each category takes the mode
-that is best for it on val.
+line per (split, mode), a per-category table, and the test mAP when each category takes the
+(non-ceiling) mode that is best for it on val.
 
     python -m agents.crest.tools.detector_boxes --detector models/perception/detector64b.pt \\
         --data runs/perception/data64
@@ -70,6 +80,40 @@ def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
     return out
 
 
+def ceiling_rows(logits: torch.Tensor, instance: np.ndarray, true_box: bool) -> np.ndarray:
+    """Rows [N, C, 6] whose pixels are the labelled pixels on the true instance that holds most
+    of them (the ``instance*`` and, with ``true_box``, ``instance-box*`` ceilings).
+
+    Args:
+        logits: Full-resolution logits [N, C + 1, H, W].
+        instance: The frames' target-instance ids [N, H, W] (-1 elsewhere).
+        true_box: The box of the whole true instance (all its pixels, as the ground truth
+            boxes it) instead of the extent of its labelled pixels.
+
+    A category whose labelled pixels lie on no instance of any kind keeps all of them.
+    """
+    n, c1, h, w = logits.shape
+    label = logits.argmax(1).numpy()
+    probs = logits.softmax(1).numpy()
+    out = np.zeros((n, c1 - 1, 6), np.float32)
+    for i in range(n):
+        for cat in np.unique(label[i]):
+            if cat == c1 - 1:
+                continue
+            px = label[i] == cat
+            ids = instance[i][px]
+            boxed = px
+            if (ids >= 0).any():
+                vals, counts = np.unique(ids[ids >= 0], return_counts=True)
+                own = instance[i] == vals[int(np.argmax(counts))]
+                px = px & own
+                boxed = own if true_box else px
+            ys, xs = np.nonzero(boxed)
+            box = (xs.min() / w, ys.min() / h, (xs.max() + 1) / w, (ys.max() + 1) / h)
+            out[i, cat] = (probs[i, cat][px].mean(), *box, px.sum() / (h * w))
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI (see the module docstring)."""
     from agents.crest.perception import dataset
@@ -87,13 +131,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     torch.set_num_threads(args.threads)
     det = Detector.load(args.detector)
     ap: dict[tuple[str, str], dict[int, float]] = {}
+    ceilings = ("instance*", "instance-box*")
+    shown = (*MODES, *(("box-head",) if det.config.box_head else ()), *ceilings)
     for split in ("val", "test"):
         data = dataset.load(Path(args.data) / f"{split}.npz")
         logits = torch.cat(
             [det._forward(data["rgb"][i : i + 256])[0] for i in range(0, len(data["rgb"]), 256)]
         )
-        for mode in MODES:
-            r = rows(logits, mode)
+        for mode in shown:
+            if mode in ceilings:
+                r = ceiling_rows(logits, data["instance"], true_box=mode == "instance-box*")
+            elif mode == "box-head":
+                r = np.concatenate(
+                    [det(data["rgb"][i : i + 256]) for i in range(0, len(data["rgb"]), 256)]
+                )
+            else:
+                r = rows(logits, mode)
             m, ap[split, mode] = average_precision(r, data["detections"], int(data["size"]))
             rates = objectnav_rates(r, data["visible"], data["segmentation"], det.score_threshold)
             print(
@@ -102,13 +155,14 @@ def main(argv: Sequence[str] | None = None) -> int:
                 f"{rates['false_detection_rate']:.4f}",
                 flush=True,
             )
-    print("\n| category | " + " | ".join(f"{s} {m}" for s in ("val", "test") for m in MODES) + " |")
-    print("|---|" + "---:|" * (2 * len(MODES)))
+    print("\n| category | " + " | ".join(f"{s} {m}" for s in ("val", "test") for m in shown) + " |")
+    print("|---|" + "---:|" * (2 * len(shown)))
     best: dict[int, str] = {}
+    usable = tuple(m for m in shown if m not in ceilings)
     for k in sorted(ap["test", "largest"]):
-        val = [ap["val", m].get(k, float("nan")) for m in MODES]
-        best[k] = MODES[int(np.nanargmax(val))] if not np.isnan(val).all() else "largest"
-        cells = [ap[s, m].get(k, float("nan")) for s in ("val", "test") for m in MODES]
+        val = [ap["val", m].get(k, float("nan")) for m in usable]
+        best[k] = usable[int(np.nanargmax(val))] if not np.isnan(val).all() else "largest"
+        cells = [ap[s, m].get(k, float("nan")) for s in ("val", "test") for m in shown]
         print(f"| {CATEGORIES[k]} | " + " | ".join(f"{v:.3f}" for v in cells) + " |")
     chosen = np.mean([ap["test", best[k]][k] for k in best])
     print(f"\ntest mAP@0.5, each category's mode chosen on val: {chosen:.3f}")

@@ -4,6 +4,8 @@ test_from_pixels.py)."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 from testpaths import REPO
@@ -305,3 +307,98 @@ def test_a_detector_on_the_pretrained_efficientnet_trunk(tmp_path):
         det.backbone_state_dict()
     with pytest.raises(ValueError, match="backbone must be one of"):
         DetectorConfig(backbone="resnet50")
+
+
+def test_instance_boxes_are_the_ground_truths_boxes_and_a_perfect_head_has_no_loss(frames):
+    """``instance_boxes`` gives each target pixel the box that ``mjnav.observations.detections``
+    draws for its instance (checked at each category's largest instance, the one the ground
+    truth reports); raw outputs that encode exactly those boxes give a box loss of ~0, and a
+    shifted head a positive one."""
+    inst = torch.from_numpy(frames["instance"])
+    fg, boxes, weight = det_train.instance_boxes(inst)
+    assert fg.sum() == len(boxes) == len(weight) and float(weight.sum()) == pytest.approx(1.0)
+    assert torch.equal(fg, inst >= 0)
+    n, s = inst.shape[0], inst.shape[-1]
+    per_pixel = torch.zeros(n, s, s, 4)
+    per_pixel[fg] = boxes
+    checked = 0
+    for i in range(n):
+        gt, inst_i, seg = (frames[k][i] for k in ("detections", "instance", "segmentation"))
+        for cat in np.flatnonzero(gt[:, 0]):
+            ids, counts = np.unique(inst_i[seg == cat], return_counts=True)
+            largest = ids[np.argmax(counts)]  # the ground truth's choice (the first on ties)
+            ys, xs = np.nonzero(inst_i == largest)
+            np.testing.assert_allclose(per_pixel[i, ys[0], xs[0]].numpy(), gt[cat, 1:5], atol=1e-6)
+            checked += 1
+    assert checked >= 6
+    # Raw outputs that encode the true distances (the inverse of box_edges' softplus).
+    cx = (torch.arange(s) + 0.5) / s
+    x, y = cx.view(1, 1, s).expand(n, s, s), cx.view(1, s, 1).expand(n, s, s)
+    dist = torch.stack(
+        [
+            x - per_pixel[..., 0],
+            y - per_pixel[..., 1],
+            per_pixel[..., 2] - x,
+            per_pixel[..., 3] - y,
+        ],
+        1,
+    ).clamp_min(1e-4)
+    raw = torch.log(torch.expm1(dist.double())).float()  # full resolution: no upsampling blur
+    assert float(det_train.box_loss(raw, inst)) < 1e-4
+    assert float(det_train.box_loss(raw + 1.0, inst)) > 0.1
+    assert float(det_train.box_loss(raw, torch.full_like(inst, -1))) == 0.0
+
+
+def test_a_box_head_reports_the_largest_instance_where_regions_merge_two():
+    """Two instances of one category that touch make one connected region: without a box head
+    the row's box spans both; with one (each pixel predicting its own instance's box) the row is
+    the larger instance, with its box and its pixel share, as the ground truth's row is."""
+    from agents.crest.perception.detector import rows_from_logits
+
+    s, cat = 16, 4
+    logits = torch.zeros(1, 23, s, s)
+    logits[0, 22] = 5.0  # background
+    big = (slice(2, 8), slice(2, 10))  # rows 2-7, columns 2-9: 48 pixels
+    small = (slice(4, 6), slice(10, 12))  # touches the big one on its right: 4 pixels
+    instance = np.full((s, s), -1, np.int16)
+    instance[big], instance[small] = 0, 1
+    for part in (big, small):
+        logits[0, cat][part] = 10.0
+    boxes = torch.zeros(1, 4, s, s)
+    for ys, xs in (big, small):
+        box = torch.tensor([xs.start / s, ys.start / s, xs.stop / s, ys.stop / s])
+        boxes[0, :, ys, xs] = box.view(4, 1, 1)
+    merged, _ = rows_from_logits(logits)
+    np.testing.assert_allclose(merged[0, cat, 1:5], [2 / s, 2 / s, 12 / s, 8 / s])
+    rows, regions = rows_from_logits(logits, boxes)
+    truth = gt_detections(instance, np.array([cat, cat]))
+    np.testing.assert_allclose(rows[0, cat, 1:], truth[cat, 1:], atol=1e-6)
+    assert regions[0][cat].sum() == 48 and rows[0, cat, 0] > 0.99
+    assert np.count_nonzero(rows[0, :, 0]) == 1
+
+
+def test_a_box_head_starts_fresh_on_a_detectors_weights_and_round_trips(tmp_path, frames):
+    data = tmp_path / "data"
+    dataset.save(data / "train.npz", frames)
+    dataset.save(data / "val.npz", frames)
+    start = tmp_path / "start.pt"
+    random_detector(32, seed=7).save(start)
+    kw = {"epochs": 1, "batch_size": 4, "threads": 1, "progress": False}
+    det = det_train.train(
+        data, tmp_path / "b.pt", lr=1e-12, work=tmp_path / "w", init_from=start, box_head=True, **kw
+    )
+    assert det.config.box_head and det.meta["box_head"] is True
+    for k, v in Detector.load(start).net.state_dict().items():  # the rest is the start's
+        torch.testing.assert_close(det.net.state_dict()[k], v, atol=1e-6, rtol=0, msg=k)
+    log = [json.loads(line) for line in (tmp_path / "w" / "log.jsonl").read_text().splitlines()]
+    assert np.isfinite(log[-1]["val_box_loss"]) and log[-1]["val_box_loss"] > 0
+    back = Detector.load(tmp_path / "b.pt")
+    assert back.config.box_head and back.fingerprint == det.fingerprint
+    rows, _ = back.predict(frames["rgb"][:3])
+    again, _ = det.predict(frames["rgb"][:3])
+    np.testing.assert_array_equal(rows, again)
+    assert rows.shape == (3, 22, 6) and np.all(rows[..., 1:5] >= 0) and np.all(rows[..., 1:5] <= 1)
+    with pytest.raises(ValueError, match="box_head must be a bool"):
+        from agents.crest.perception import DetectorConfig
+
+        DetectorConfig(box_head=1)

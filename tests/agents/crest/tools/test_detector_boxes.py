@@ -31,3 +31,26 @@ def test_gaps_merge_a_split_instance_and_union_takes_every_pixel():
     assert region(wide, "gap2").sum() == 6  # dilated by 2: up to 4
     with pytest.raises(ValueError, match="mode must be one of"):
         region(mask, "gap")
+
+
+def test_the_ceilings_group_by_the_true_instance_and_take_its_box():
+    """Two touching instances labelled as one category: ``instance*`` keeps the labelled pixels
+    of the one with most of them (its extent), ``instance-box*`` the whole instance's box, also
+    where the label map misses part of it."""
+    from agents.crest.tools.detector_boxes import ceiling_rows
+
+    s, cat = 12, 5
+    logits = torch.zeros(1, 23, s, s)
+    logits[0, 22] = 5.0
+    instance = np.full((1, s, s), -1, np.int16)
+    instance[0, 2:6, 1:7] = 3  # 24 pixels, of which the map labels columns 2-6 (20)
+    instance[0, 3:5, 7:9] = 8  # 4 pixels touching it
+    logits[0, cat, 2:6, 2:7] = 10.0
+    logits[0, cat, 3:5, 7:9] = 10.0
+    merged = rows(logits, "largest")[0, cat]
+    np.testing.assert_allclose(merged[1:5], [2 / s, 2 / s, 9 / s, 6 / s])
+    grouped = ceiling_rows(logits, instance, true_box=False)[0, cat]
+    np.testing.assert_allclose(grouped[1:], [2 / s, 2 / s, 7 / s, 6 / s, 20 / s**2], rtol=1e-6)
+    boxed = ceiling_rows(logits, instance, true_box=True)[0, cat]
+    np.testing.assert_allclose(boxed[1:5], [1 / s, 2 / s, 7 / s, 6 / s])
+    assert boxed[0] > 0.99 and grouped[5] == boxed[5]  # the area: labelled pixels either way
