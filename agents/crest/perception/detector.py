@@ -15,8 +15,9 @@ With a box head (``DetectorConfig.box_head``) every pixel of the category map al
 its instance's box, and a row is the category's largest instance as the ground truth's is: the
 largest group of the category's pixels whose boxes agree (IoU above ``AGREE_IOU`` with the
 box that most of them agree with), its box the group's extent. The predicted boxes only group
-the pixels: their mean box scored 0.06 mAP below the group's extent on val (docs/perception.md,
-detector64f), where a box a pixel off costs a small target its IoU of 0.5.
+the pixels: their mean box scored about 0.04 mAP below the group's extent on val (0.353 against
+0.397; docs/perception.md, detector64f), where a box a pixel off costs a small target its IoU of
+0.5.
 
 Categories without a predicted pixel give a row of zeros and a zero appearance vector. Images
 of another size are resized to the detector's (area interpolation), as the agent resizes its
@@ -45,7 +46,8 @@ SCORE_THRESHOLD = 0.5
 #: 8-connectivity for the connected regions (an occluder often cuts an object diagonally).
 _EIGHT = np.ones((3, 3), dtype=bool)
 #: With a box head, two pixels belong to one instance when their boxes overlap by more (IoU):
-#: chosen on val (detector64f's val mAP@0.5 at 0.2, 0.3, 0.4, 0.5: 0.399, 0.397, 0.390, 0.368).
+#: chosen on val (detector64f's val mAP@0.5 at 0.1, 0.2, 0.3, 0.4, 0.5: 0.399, 0.399, 0.397,
+#: 0.390, 0.368: a plateau below 0.3, of which the stricter end is kept).
 AGREE_IOU = 0.2
 #: With a box head, the vote for a category's largest instance samples at most this many of its
 #: pixels (evenly, in raster order); membership is then decided for every pixel.
@@ -79,7 +81,8 @@ def largest_instance(boxes: np.ndarray) -> np.ndarray:
     """
     p = len(boxes)
     sample = boxes if p <= VOTE_PIXELS else boxes[np.linspace(0, p - 1, VOTE_PIXELS).astype(int)]
-    votes = (_iou(sample, sample) > AGREE_IOU).sum(1)
+    same = np.all(sample[:, None] == sample[None, :], axis=2)  # a zero-area box has IoU 0
+    votes = ((_iou(sample, sample) > AGREE_IOU) | same).sum(1)
     centre = sample[int(np.argmax(votes))]  # the first on ties
     members = _iou(boxes, centre[None])[:, 0] > AGREE_IOU
     members |= np.all(boxes == centre, axis=1)  # a degenerate box agrees with itself

@@ -337,7 +337,8 @@ def train(
         backbone: ``DetectorConfig.backbone`` of the default config (``efficientnet_lite0``:
             the ImageNet-pretrained trunk; ignored with ``config`` or ``init_from``).
         box_head: Give the network a box head (``DetectorConfig.box_head``); with an
-            ``init_from`` detector that has none, the head starts fresh on its weights.
+            ``init_from`` detector that has none, the head starts fresh on its weights. With a
+            ``config``, that config decides (a ``config`` without a head refuses it).
 
     Returns:
         The trained detector.
@@ -350,6 +351,8 @@ def train(
     torch.manual_seed(seed)
     data = Path(data)
     tr, va = (dataset.load(data / f"{split}.npz") for split in ("train", "val"))
+    if box_head and config is not None and not config.box_head:
+        raise ValueError("box_head=True, but the given config has no box head (box_head=False)")
     start_from = Detector.load(init_from) if init_from is not None else None
     if start_from is not None:
         start = start_from.config

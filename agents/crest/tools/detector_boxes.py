@@ -14,8 +14,8 @@ per category on val and test (docs/perception.md, "The box of a row"):
 Two ceilings read the ground truth's instance map (so no detector can use them) and say where
 the rest of the mAP is lost, with the same label map and scores:
 
-- ``instance*``: the row's pixels are the category's labelled pixels on the true instance that
-  has most of them (perfect grouping), its box their extent;
+- ``instance*``: the row's pixels are the category's labelled pixels on the true instance *of
+  that category* that has most of them (perfect grouping), its box their extent;
 - ``instance-box*``: the same row with the true instance's box (perfect grouping and boxes: what
   a perfect box head, ``DetectorConfig.box_head``, would give on this label map).
 
@@ -80,17 +80,22 @@ def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
     return out
 
 
-def ceiling_rows(logits: torch.Tensor, instance: np.ndarray, true_box: bool) -> np.ndarray:
-    """Rows [N, C, 6] whose pixels are the labelled pixels on the true instance that holds most
-    of them (the ``instance*`` and, with ``true_box``, ``instance-box*`` ceilings).
+def ceiling_rows(
+    logits: torch.Tensor, instance: np.ndarray, segmentation: np.ndarray, true_box: bool
+) -> np.ndarray:
+    """Rows [N, C, 6] whose pixels are the labelled pixels on the true instance of the row's
+    category that holds most of them (the ``instance*`` and, with ``true_box``,
+    ``instance-box*`` ceilings).
 
     Args:
         logits: Full-resolution logits [N, C + 1, H, W].
         instance: The frames' target-instance ids [N, H, W] (-1 elsewhere).
+        segmentation: The frames' true category per pixel [N, H, W] (-1 elsewhere).
         true_box: The box of the whole true instance (all its pixels, as the ground truth
             boxes it) instead of the extent of its labelled pixels.
 
-    A category whose labelled pixels lie on no instance of any kind keeps all of them.
+    A category whose labelled pixels lie on no instance of it (a false detection, or one on
+    another category's instance) keeps all of them, as the shipped rows do.
     """
     n, c1, h, w = logits.shape
     label = logits.argmax(1).numpy()
@@ -101,10 +106,10 @@ def ceiling_rows(logits: torch.Tensor, instance: np.ndarray, true_box: bool) -> 
             if cat == c1 - 1:
                 continue
             px = label[i] == cat
-            ids = instance[i][px]
+            ids = instance[i][px & (segmentation[i] == cat)]
             boxed = px
-            if (ids >= 0).any():
-                vals, counts = np.unique(ids[ids >= 0], return_counts=True)
+            if len(ids):
+                vals, counts = np.unique(ids, return_counts=True)
                 own = instance[i] == vals[int(np.argmax(counts))]
                 px = px & own
                 boxed = own if true_box else px
@@ -140,7 +145,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         for mode in shown:
             if mode in ceilings:
-                r = ceiling_rows(logits, data["instance"], true_box=mode == "instance-box*")
+                r = ceiling_rows(
+                    logits,
+                    data["instance"],
+                    data["segmentation"],
+                    true_box=mode == "instance-box*",
+                )
             elif mode == "box-head":
                 r = np.concatenate(
                     [det(data["rgb"][i : i + 256]) for i in range(0, len(data["rgb"]), 256)]

@@ -388,6 +388,7 @@ def test_a_box_head_starts_fresh_on_a_detectors_weights_and_round_trips(tmp_path
         data, tmp_path / "b.pt", lr=1e-12, work=tmp_path / "w", init_from=start, box_head=True, **kw
     )
     assert det.config.box_head and det.meta["box_head"] is True
+    assert torch.all(det.net.boxes.bias == -3.0)  # the head is fresh: lr ~0 left its init
     for k, v in Detector.load(start).net.state_dict().items():  # the rest is the start's
         torch.testing.assert_close(det.net.state_dict()[k], v, atol=1e-6, rtol=0, msg=k)
     log = [json.loads(line) for line in (tmp_path / "w" / "log.jsonl").read_text().splitlines()]
@@ -398,7 +399,35 @@ def test_a_box_head_starts_fresh_on_a_detectors_weights_and_round_trips(tmp_path
     again, _ = det.predict(frames["rgb"][:3])
     np.testing.assert_array_equal(rows, again)
     assert rows.shape == (3, 22, 6) and np.all(rows[..., 1:5] >= 0) and np.all(rows[..., 1:5] <= 1)
-    with pytest.raises(ValueError, match="box_head must be a bool"):
-        from agents.crest.perception import DetectorConfig
+    from agents.crest.perception import DetectorConfig
 
+    with pytest.raises(ValueError, match="box_head must be a bool"):
         DetectorConfig(box_head=1)
+    with pytest.raises(ValueError, match="the given config has no box head"):
+        det_train.train(
+            data,
+            tmp_path / "c.pt",
+            work=tmp_path / "c",
+            config=DetectorConfig(image_size=32),
+            box_head=True,
+            **kw,
+        )
+    # Files made before the option existed have no box head (their config lacks the key).
+    doc = torch.load(SHIPPED, map_location="cpu", weights_only=True)
+    assert "box_head" not in doc["config"] and not Detector.load(SHIPPED).config.box_head
+
+
+def test_the_vote_finds_the_largest_instance_also_past_the_sample_and_for_point_boxes():
+    """``largest_instance``: 700 pixels of one box against 300 of another (more than
+    ``VOTE_PIXELS``, so the vote runs on a sample) picks the 700; zero-area boxes (a one-pixel
+    wide object's, IoU 0 with anything) still agree with their own copies."""
+    from agents.crest.perception.detector import VOTE_PIXELS, largest_instance
+
+    a, b = [0.1, 0.1, 0.3, 0.3], [0.5, 0.5, 0.9, 0.9]
+    boxes = np.array([a] * 300 + [b] * 700, np.float32)
+    assert len(boxes) > VOTE_PIXELS
+    members = largest_instance(boxes)
+    assert members.sum() == 700 and members[300:].all()
+    line = [0.1, 0.1, 0.1, 0.2]  # zero width
+    members = largest_instance(np.array([line, line, [0.3, 0.3, 0.4, 0.4]], np.float32))
+    assert members.tolist() == [True, True, False]

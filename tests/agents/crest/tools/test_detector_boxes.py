@@ -49,8 +49,18 @@ def test_the_ceilings_group_by_the_true_instance_and_take_its_box():
     logits[0, cat, 3:5, 7:9] = 10.0
     merged = rows(logits, "largest")[0, cat]
     np.testing.assert_allclose(merged[1:5], [2 / s, 2 / s, 9 / s, 6 / s])
-    grouped = ceiling_rows(logits, instance, true_box=False)[0, cat]
+    seg = np.where(instance >= 0, cat, -1).astype(np.int16)
+    grouped = ceiling_rows(logits, instance, seg, true_box=False)[0, cat]
     np.testing.assert_allclose(grouped[1:], [2 / s, 2 / s, 7 / s, 6 / s, 20 / s**2], rtol=1e-6)
-    boxed = ceiling_rows(logits, instance, true_box=True)[0, cat]
+    boxed = ceiling_rows(logits, instance, seg, true_box=True)[0, cat]
     np.testing.assert_allclose(boxed[1:5], [1 / s, 2 / s, 7 / s, 6 / s])
     assert boxed[0] > 0.99 and grouped[5] == boxed[5]  # the area: labelled pixels either way
+
+    # The big instance is another category's: the row keeps the small one of its own.
+    other = seg.copy()
+    other[0][instance[0] == 3] = cat + 1
+    own = ceiling_rows(logits, instance, other, true_box=True)[0, cat]
+    np.testing.assert_allclose(own[1:], [7 / s, 3 / s, 9 / s, 5 / s, 4 / s**2], rtol=1e-6)
+    # No instance of its own at all: every labelled pixel, as the shipped rows take them.
+    none = ceiling_rows(logits, instance, np.full_like(seg, -1), true_box=True)[0, cat]
+    np.testing.assert_allclose(none[1:5], merged[1:5])
