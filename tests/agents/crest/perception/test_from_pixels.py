@@ -188,6 +188,75 @@ def test_the_pose_cache_changes_nothing_but_the_work(monkeypatch):
     assert small.nbytes <= small.max_bytes
 
 
+def test_workers_compute_the_policys_cnn_from_another_detector_file(tmp_path):
+    """The pixel recipe's case: the policy's frozen CNN is one detector file's backbone and the
+    rows another's. The workers then compute that CNN's map with a backbone-only pass, equal to
+    the map the policy would compute itself (and not the row detector's); a run trains on it;
+    a plain state dict is not shared; a policy whose CNN is not that file's is refused."""
+    from agents.crest.perception.wrapper import MAP_KEY, PoseCache
+    from agents.crest.rl.envs import check_backbone_map, map_detector_path, shares_backbone_map
+    from agents.crest.rl.presets import resolve
+
+    rows_path = random_detector(seed=1).save(tmp_path / "rows.pt")
+    cnn_path = random_detector(seed=2).save(tmp_path / "cnn.pt")
+    model = {"backbone_weights": str(cnn_path), "freeze_backbone": True, "backbone": "light"}
+    cfg = resolve("quick", {"render_size": 32, "perception": str(rows_path), "model": model})
+    det, cnn = Detector.load(rows_path), Detector.load(cnn_path)
+    assert map_detector_path(cfg, det) == str(cnn_path.resolve())
+    state = tmp_path / "state.pt"
+    torch.save(cnn.backbone_state_dict(), state)
+    plain = dataclasses.replace(cfg, model={**cfg.model, "backbone_weights": str(state)})
+    assert not shares_backbone_map(plain, det)
+    env = LearnedDetections(
+        gym.make(
+            mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=32
+        ),
+        det,
+        PoseCache(2**22),
+        backbone_map=True,
+        map_from=cnn,
+    )
+    try:
+        obs, info = env.reset(seed=2)
+        again = env.observation({"rgb": obs["rgb"], "target": obs["target"]}, info)  # a hit
+        np.testing.assert_array_equal(again[MAP_KEY], obs[MAP_KEY])
+        assert env.cache.hits == 1 and env.observation_space.contains(obs)
+        policy = make_policy("crest", env.observation_space, env.action_space, **cfg.model)
+        batch = {k: np.asarray(v)[None] for k, v in obs.items()}
+        own = policy.precompute({k: v for k, v in batch.items() if k != MAP_KEY})
+        torch.testing.assert_close(
+            torch.as_tensor(batch[MAP_KEY]), own[MAP_KEY], rtol=1e-5, atol=1e-5
+        )
+        theirs = det.backbone_map(obs["rgb"][None])[0]  # the row detector's map differs
+        assert not np.allclose(theirs, obs[MAP_KEY], atol=1e-3)
+        check_backbone_map(policy, cfg, det)
+        wrong = make_policy(
+            "crest",
+            env.observation_space,
+            env.action_space,
+            **{**cfg.model, "backbone_weights": str(rows_path)},
+        )
+        with pytest.raises(ValueError, match="is not the backbone of"):
+            check_backbone_map(wrong, cfg, det)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="needs backbone_map"):
+        LearnedDetections(env.env, det, map_from=cnn)
+    from agents.crest.rl.envs import make_vec_env
+
+    vec = make_vec_env(dataclasses.replace(cfg, vectorization="sync"), ("bathroom_07",))
+    try:  # the training envs carry the other file's map
+        obs, _ = vec.reset(seed=0)
+        np.testing.assert_allclose(obs[MAP_KEY], cnn.backbone_map(obs["rgb"]), atol=1e-5)
+    finally:
+        vec.close()
+    out = tmp_path / "run"
+    argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", "32", "--perception"]
+    argv += [str(rows_path), "--model", f"backbone_weights={cnn_path}"]
+    assert train.main(argv) == 0
+    assert ckpt.load(out / "last.pt")["step"] == 32
+
+
 def test_workers_hand_the_policy_the_detectors_backbone_map(tmp_path):
     """With the policy's frozen CNN being the detector's backbone, the env's ``rgb_features``
     equal the map the policy would compute itself, and a run trains on them."""
