@@ -346,14 +346,6 @@ class Detector:
                 feats[i, cat] = vec.numpy()
         return rows, feats, grid.numpy().astype(np.float32)
 
-    @torch.inference_mode()
-    def backbone_map(self, rgb: Any) -> np.ndarray:
-        """The backbone's stride-16 map [N, C, S/16, S/16] (float32) alone, without the
-        decoder: what ``predict_with_map`` returns third, for an agent whose frozen
-        global-feature CNN is this detector's backbone while its rows come from another
-        detector (``LearnedDetections(map_from=...)``)."""
-        return self.net.backbone(self._input(rgb)).numpy().astype(np.float32)
-
     def map_shape(self) -> tuple[int, int, int]:
         """(C, h, w) of ``predict_with_map``'s backbone map at the detector's image size."""
         s = self.config.image_size // 16

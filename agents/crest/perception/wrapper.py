@@ -170,9 +170,6 @@ class LearnedDetections(gym.Wrapper):
         backbone_map: Also observe the detector's backbone map as ``rgb_features``: an agent
             whose frozen global-feature CNN is this detector's backbone then skips its own CNN
             pass (the trainer turns it on when that holds, ``shares_backbone_map``).
-        map_from: With ``backbone_map``, the detector whose backbone computes ``rgb_features``
-            when it is not ``detector`` (the agent's frozen CNN comes from another detector
-            file than its rows: a second, backbone-only pass); None: ``detector``'s own.
     """
 
     def __init__(
@@ -181,20 +178,13 @@ class LearnedDetections(gym.Wrapper):
         detector: Detector | str | os.PathLike[str],
         cache: PoseCache | None = None,
         backbone_map: bool = False,
-        map_from: Detector | None = None,
     ) -> None:
         super().__init__(env)
         self.detector = detector if isinstance(detector, Detector) else Detector.load(detector)
-        if map_from is not None and not backbone_map:
-            raise ValueError("map_from names the backbone of rgb_features: it needs backbone_map")
         self.backbone_map = backbone_map
-        self.map_from = map_from
-        space = with_detector_space(env.observation_space, self.detector, backbone_map)
-        if map_from is not None:
-            space = spaces.Dict(
-                {**space.spaces, MAP_KEY: spaces.Box(0.0, np.inf, map_from.map_shape(), np.float32)}
-            )
-        self.observation_space = space
+        self.observation_space = with_detector_space(
+            env.observation_space, self.detector, backbone_map
+        )
         self.cache = cache
 
     def reset(self, **kwargs: Any) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -224,15 +214,11 @@ class LearnedDetections(gym.Wrapper):
                 info["scene"],
                 rgb.shape,
                 self.backbone_map,
-                None if self.map_from is None else self.map_from.fingerprint,
                 *(float(v) for v in info["pose"]),
             )
         got = self.cache.get(key) if key is not None else None
         if got is None:
-            if self.map_from is not None:
-                rows, feats = self.detector.predict(rgb[None])
-                got = (rows[0], feats[0], self.map_from.backbone_map(rgb[None])[0])
-            elif self.backbone_map:
+            if self.backbone_map:
                 rows, feats, grid = self.detector.predict_with_map(rgb[None])
                 got = (rows[0], feats[0], grid[0])
             else:

@@ -33,80 +33,28 @@ def _process_cache(path: str, sha256: str | None, megabytes: int) -> Any:
     return PoseCache(megabytes * 2**20)
 
 
-def map_detector_path(cfg: TrainConfig, detector: Any) -> str | None:
-    """The detector file whose backbone is the policy's frozen global-feature CNN, when the env
-    workers can compute that CNN's map for it (``shares_backbone_map``); None when they cannot.
+def shares_backbone_map(cfg: TrainConfig, detector: Any) -> bool:
+    """Whether the env workers can hand the policy its global feature's CNN map.
 
-    That is when the policy's CNN is frozen, ``light`` and unpooled, runs on a learned detector's
-    frames, and its ``backbone_weights`` are a detector file (the run's perception file itself,
-    or another one, e.g. the pixel recipe's CNN from detector64 and rows from detector64b) whose
-    light backbone reads frames at the render size. A plain backbone state dict is not shared.
+    True when the policy's global-feature CNN is the detector's backbone, frozen (same file,
+    ``light``, no pooling) and the detector runs at the render size: the detector's forward
+    pass in the worker then computes the very map the policy would (``RGB_FEATURES``), and the
+    trainer skips its own CNN pass on every collected frame. Training is otherwise unchanged.
     """
-    from agents.crest.perception.detector import Detector
     from agents.crest.repo import repo_path
 
     m = cfg.model
     weights = m.get("backbone_weights")
-    if not (
+    return (
         detector is not None
         and cfg.variant != "savn"  # its CNN is not a global-feature encoder
         and bool(m.get("freeze_backbone"))
         and m.get("backbone") == "light"
         and m.get("global_grid") is None
         and weights is not None
-    ):
-        return None
-    path = repo_path(weights).resolve()
-    if path == repo_path(cfg.perception).resolve():
-        source = detector
-    else:
-        try:
-            source = Detector.load(path)
-        except (FileNotFoundError, ValueError):  # a state dict, or no file: the policy says
-            return None
-    ok = source.config.backbone == "light" and source.config.image_size == cfg.render_size
-    return str(path) if ok else None
-
-
-def shares_backbone_map(cfg: TrainConfig, detector: Any) -> bool:
-    """Whether the env workers hand the policy its global feature's CNN map (``RGB_FEATURES``).
-
-    True when ``map_detector_path`` names a file: the workers then compute the very map the
-    policy would (the detector's own forward pass gives it when the CNN is the detector's
-    backbone; a backbone-only pass of the other file otherwise), the pose cache keeps it, and
-    the trainer skips its own CNN pass on every collected frame. Training is otherwise
-    unchanged (``check_backbone_map`` guards that the policy's CNN is that file's backbone).
-    """
-    return map_detector_path(cfg, detector) is not None
-
-
-def check_backbone_map(policy: Any, cfg: TrainConfig, detector: Any) -> None:
-    """Refuse a run whose env workers would hand its policy another CNN's map.
-
-    A resumed or initialised policy brings its frozen CNN from a checkpoint; if the detector
-    file that the workers compute the map with has changed since, its backbone differs.
-
-    Raises:
-        ValueError: the policy's frozen CNN is not the backbone of ``map_detector_path``'s file.
-    """
-    import torch
-
-    from agents.crest.perception.detector import Detector
-
-    path = map_detector_path(cfg, detector)
-    g = getattr(getattr(policy, "encoder", None), "global_feature", None)
-    if path is None or g is None:
-        return
-    theirs = Detector.load(path).backbone_state_dict()
-    mine = g.backbone.state_dict()
-    if set(mine) != set(theirs) or any(
-        not torch.equal(mine[k].cpu(), v) for k, v in theirs.items()
-    ):
-        raise ValueError(
-            f"the policy's frozen global-feature CNN is not the backbone of {path}, which the env "
-            "workers would compute its map with: restore the file the run was trained with, or "
-            "start a new run"
-        )
+        and repo_path(weights).resolve() == repo_path(cfg.perception).resolve()
+        and detector.config.image_size == cfg.render_size
+    )
 
 
 def _make_env(
@@ -122,8 +70,6 @@ def _make_env(
     perception_cache_mb: int = 0,
     perception_map: bool = False,
     procedural_episodes: int = 1,
-    map_detector: str | None = None,
-    map_detector_sha256: str | None = None,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
 
@@ -169,10 +115,7 @@ def _make_env(
             else None
         )
         detector = _process_detector(perception, perception_sha256)
-        map_from = _process_detector(map_detector, map_detector_sha256) if map_detector else None
-        env = LearnedDetections(
-            env, detector, cache, backbone_map=perception_map, map_from=map_from
-        )
+        env = LearnedDetections(env, detector, cache, backbone_map=perception_map)
     return env
 
 
@@ -190,13 +133,10 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
     detector = load_perception(cfg.perception)
     # Workers get the resolved path and its hash: the same file as the trainer's, or an error.
     path, sha = cfg.perception, None
-    map_path = map_detector_path(cfg, detector)
-    share = map_path is not None
+    share = shares_backbone_map(cfg, detector)
     if detector is not None:
         path = str(repo_path(cfg.perception).resolve())
         sha = file_sha256(path)
-    # Another file's backbone computes the map (None: the perception detector's own pass).
-    other = map_path if map_path is not None and map_path != path else None
     fn = functools.partial(
         _make_env,
         cfg.scenes if cfg.is_stream else list(scene_names),
@@ -209,17 +149,8 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         perception_cache_mb=cfg.perception_cache_mb,
         perception_map=share,
         procedural_episodes=cfg.procedural_episodes,
-        map_detector=other,
-        map_detector_sha256=None if other is None else file_sha256(other),
     )
     space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)
-    if other is not None:  # the map's shape is the other backbone's
-        from agents.crest.perception.wrapper import MAP_KEY
-
-        shape = _process_detector(other, None).map_shape()
-        space = gym.spaces.Dict(
-            {**space.spaces, MAP_KEY: gym.spaces.Box(0.0, float("inf"), shape, "float32")}
-        )
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
         functools.partial(fn, worker=workers > 0),

@@ -27,7 +27,7 @@ from agents.crest.model.factory import make_policy
 from agents.crest.perception.wrapper import load_perception, perception_record
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.distributed import DistInfo, select_device
-from agents.crest.rl.envs import check_backbone_map, env_record, make_vec_env
+from agents.crest.rl.envs import env_record, make_vec_env
 from agents.crest.rl.logs import ProgressBar, TrainLogs, tidy_run_folder, window_means
 from agents.crest.rl.monitors import Finished, PathwayWatch, TargetWatch, cache_health
 from agents.crest.rl.periodic_eval import PeriodicEval
@@ -116,7 +116,6 @@ class Trainer:
                 self._restore(doc)
             elif cfg.init_from:
                 self.init = ckpt.initialise(self.policy, cfg.init_from, cfg.variant)
-            check_backbone_map(self.policy, cfg, self.detector)
             if stop_at is not None and stop_at <= self.step:
                 raise ValueError(
                     f"--stop-at {stop_at} is not ahead of the checkpoint, which is at step "
