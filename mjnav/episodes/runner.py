@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import multiprocessing
 import pickle
-import queue as queue_module
 import traceback
 from collections.abc import Callable, Sequence
+from multiprocessing.connection import wait
 from typing import Any, Protocol, TypedDict
 
 import gymnasium as gym
@@ -196,11 +196,14 @@ def run_episodes_parallel(
         finally:
             env.close()
     ctx = multiprocessing.get_context("spawn")
-    inbox = ctx.Queue()
+    # One pipe per process, not one shared queue: a process killed in the middle of a message
+    # (out of memory) leaves a torn message in its own pipe only, read here as its end of file,
+    # where a shared queue's reader would wait for the rest of it for ever.
+    pipes = [ctx.Pipe(duplex=False) for _ in shares]
     procs = [
         ctx.Process(
             target=_replay_share,
-            args=(build, w, [(i, episodes[i]) for i in share], inbox),
+            args=(build, w, [(i, episodes[i]) for i in share], pipes[w][1]),
             name=f"mjnav-eval-{w}",
         )
         for w, share in enumerate(shares)
@@ -208,29 +211,40 @@ def run_episodes_parallel(
     records: list[dict[str, Any] | None] = [None] * len(episodes)
     done_by = [0] * len(procs)
     running = set(range(len(procs)))
+
+    def died(w: int) -> EvalWorkerError:
+        procs[w].join(timeout=5.0)
+        code = procs[w].exitcode
+        return EvalWorkerError(
+            f"eval worker {w} (pid {procs[w].pid}) died with exit code {code} after "
+            f"{done_by[w]} of its {len(shares[w])} episodes"
+            + (" (killed by a signal: out of memory?)" if (code or 0) < 0 else "")
+        )
+
     try:
-        for p in procs:
+        for w, p in enumerate(procs):
             p.start()
+            pipes[w][1].close()  # the child's end: its exit is then this end's end of file
         while running:
-            try:
-                kind, w, payload = inbox.get(timeout=0.5)
-            except queue_module.Empty:
-                for w in sorted(running):
-                    if procs[w].exitcode is not None:
-                        _check_alive(procs[w], w, inbox, shares, done_by)
-                continue
-            if kind == "record":
-                i, rec = payload
-                records[i] = rec
-                done_by[w] += 1
-                if progress is not None:
-                    progress(rec)
-            elif kind == "done":
-                running.discard(w)
-            else:  # "error": the exception, or its traceback when it does not pickle
-                if isinstance(payload, BaseException):
-                    raise payload
-                raise EvalWorkerError(f"eval worker {w} failed:\n{payload}")
+            readers = {pipes[w][0]: w for w in running}
+            for conn in wait(list(readers), timeout=0.5):
+                w = readers[conn]
+                try:
+                    kind, _, payload = conn.recv()
+                except (EOFError, OSError):  # exited (or killed) without saying "done"
+                    raise died(w) from None
+                if kind == "record":
+                    i, rec = payload
+                    records[i] = rec
+                    done_by[w] += 1
+                    if progress is not None:
+                        progress(rec)
+                elif kind == "done":
+                    running.discard(w)
+                else:  # "error": the exception, or its traceback when it does not pickle
+                    if isinstance(payload, BaseException):
+                        raise payload
+                    raise EvalWorkerError(f"eval worker {w} failed:\n{payload}")
     finally:
         started = [p for p in procs if p.pid is not None]
         for p in started:
@@ -241,27 +255,10 @@ def run_episodes_parallel(
             if p.is_alive():  # deaf to SIGTERM (stuck in native code)
                 p.kill()
                 p.join()
-        inbox.close()
+        for reader, writer in pipes:
+            reader.close()
+            writer.close()
     return [r for r in records if r is not None]
-
-
-def _check_alive(
-    proc: Any, w: int, inbox: Any, shares: list[list[int]], done_by: list[int]
-) -> None:
-    """Raise for a process that exited without saying "done" (after a last look at the queue:
-    what it put there just before it exited may still be in the pipe)."""
-    try:
-        item = inbox.get(timeout=1.0)
-    except queue_module.Empty:
-        item = None
-    if item is not None:
-        inbox.put(item)  # not lost: the main loop reads it next (this process is the only reader)
-        return
-    raise EvalWorkerError(
-        f"eval worker {w} (pid {proc.pid}) died with exit code {proc.exitcode} after "
-        f"{done_by[w]} of its {len(shares[w])} episodes"
-        + (" (killed by a signal: out of memory?)" if (proc.exitcode or 0) < 0 else "")
-    )
 
 
 def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: Any) -> None:
@@ -271,10 +268,10 @@ def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: 
         env, agent = build()
         try:
             for i, ep in sorted(share, key=lambda item: item[1].scene):
-                outbox.put(("record", w, (i, replay(env, agent, ep))))
+                outbox.send(("record", w, (i, replay(env, agent, ep))))
         finally:
             env.close()
-        outbox.put(("done", w, None))
+        outbox.send(("done", w, None))
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group; the parent reports it
         pass
     except BaseException as err:  # everything goes to the parent
@@ -285,7 +282,7 @@ def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: 
             payload: Any = err
         except Exception:  # an exception that does not pickle: its text
             payload = where
-        outbox.put(("error", w, payload))
+        outbox.send(("error", w, payload))
 
 
 def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:

@@ -57,6 +57,25 @@ def dies(env):
     return Dies()
 
 
+class Torn:
+    """Dies in the middle of a message to its parent, as a process killed mid-write does: a
+    length header for 1000 bytes, 10 of them, then the end (into every pipe it can write)."""
+
+    def act(self, obs, info):
+        import gc
+        import struct
+        from multiprocessing.connection import Connection
+
+        for conn in [o for o in gc.get_objects() if isinstance(o, Connection)]:
+            if not conn.closed and conn.writable:
+                os.write(conn.fileno(), struct.pack("!i", 1000) + b"x" * 10)
+        os._exit(4)
+
+
+def torn(env):
+    return Torn()
+
+
 NOT_CALLABLE = 3
 '''
 
@@ -150,6 +169,29 @@ def test_a_worker_that_dies_is_named_and_a_bug_in_one_reaches_the_user(user_modu
     with pytest.raises(TypeError, match="a bug inside the factory") as raised:
         mjnav.evaluate_agent(f"{user_module}:buggy", **kw)
     assert any("in eval worker" in note for note in raised.value.__notes__)
+
+
+def test_a_worker_killed_in_the_middle_of_a_message_is_named_not_waited_for(user_module):
+    """A torn message (a process killed while writing one) ends in its own pipe: the parent
+    reads its end of file and names the worker; with one queue shared by every worker it waited
+    for the message's missing bytes for ever."""
+    import threading
+
+    kw = {"episodes": 4, "render_size": 32, "max_steps": 3, "workers": 2}
+    caught: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            mjnav.evaluate_agent(f"{user_module}:torn", **kw)
+        except BaseException as err:
+            caught.append(err)
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+    thread.join(timeout=120)
+    assert not thread.is_alive(), "the parent waits for the rest of a torn message"
+    assert isinstance(caught[0], mjnav.episodes.runner.EvalWorkerError), caught
+    assert "died with exit code 4" in str(caught[0])
 
 
 def test_workers_refuse_what_cannot_reach_a_process(user_module, capsys):
