@@ -230,7 +230,7 @@ def run_episodes_parallel(
             for conn in wait(list(readers), timeout=0.5):
                 w = readers[conn]
                 try:
-                    kind, _, payload = conn.recv()
+                    kind, payload = conn.recv()
                 except (EOFError, OSError):  # exited (or killed) without saying "done"
                     raise died(w) from None
                 if kind == "record":
@@ -268,10 +268,10 @@ def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: 
         env, agent = build()
         try:
             for i, ep in sorted(share, key=lambda item: item[1].scene):
-                outbox.send(("record", w, (i, replay(env, agent, ep))))
+                outbox.send(("record", (i, replay(env, agent, ep))))
         finally:
             env.close()
-        outbox.send(("done", w, None))
+        outbox.send(("done", None))
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group; the parent reports it
         pass
     except BaseException as err:  # everything goes to the parent
@@ -282,7 +282,7 @@ def _replay_share(build: Builder, w: int, share: list[tuple[int, Any]], outbox: 
             payload: Any = err
         except Exception:  # an exception that does not pickle: its text
             payload = where
-        outbox.send(("error", w, payload))
+        outbox.send(("error", payload))
 
 
 def spread(episodes: Sequence[Any], n: int | None) -> list[Any]:

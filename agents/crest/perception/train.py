@@ -170,17 +170,18 @@ def val_loss(
     """Mean loss over a held-out split (eval mode): ``loss`` (the category loss, the number
     logged before the box head existed) and, with ``instance`` and a box head, ``box``."""
     net.eval()
+    with_box = net.config.box_head and instance is not None
     total, box, n = 0.0, 0.0, 0
     for i in range(0, len(rgb), batch):
         out = net(rgb_to_input(rgb[i : i + batch]))
         loss, _ = loss_fn(out.logits, target[i : i + batch], weight)
         total += float(loss) * len(out.logits)
-        if out.boxes is not None and instance is not None:
+        if with_box:
             box += float(box_loss(out.boxes, instance[i : i + batch])) * len(out.logits)
         n += len(out.logits)
     net.train()
     result = {"loss": total / max(n, 1)}
-    if net.config.box_head and instance is not None:
+    if with_box:
         result["box"] = box / max(n, 1)
     return result
 

@@ -32,7 +32,7 @@ line per (split, mode), a per-category table, and the test mAP when each categor
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -57,8 +57,15 @@ def region(mask: np.ndarray, mode: str) -> np.ndarray:
     return (comps == int(np.argmax(counts)) + 1) & mask
 
 
-def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
-    """Rows [N, C, 6] (score, box, area) from full-resolution logits [N, C + 1, H, W]."""
+#: ``pick(i, cat, mask)``: a row's pixels (its score and area) and the pixels its box spans,
+#: from frame ``i``'s bool mask [H, W] of the pixels labelled ``cat``.
+Pick = Callable[[int, int, np.ndarray], tuple[np.ndarray, np.ndarray]]
+
+
+def _rows(logits: torch.Tensor, pick: Pick) -> np.ndarray:
+    """Rows [N, C, 6] (score, box, area) from full-resolution logits [N, C + 1, H, W], each
+    category's pixels chosen by ``pick``: the score is their mean probability, the area their
+    share, the box the extent of the pixels ``pick`` names for it."""
     n, c1, h, w = logits.shape
     label = logits.argmax(1).numpy()
     probs = logits.softmax(1).numpy()
@@ -67,17 +74,28 @@ def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
         for cat in np.unique(label[i]):
             if cat == c1 - 1:  # background
                 continue
-            px = region(label[i] == cat, mode)
-            ys, xs = np.nonzero(px)
+            px, boxed = pick(i, int(cat), label[i] == cat)
+            ys, xs = np.nonzero(boxed)
             out[i, cat] = (
                 probs[i, cat][px].mean(),
                 xs.min() / w,
                 ys.min() / h,
                 (xs.max() + 1) / w,
                 (ys.max() + 1) / h,
-                len(ys) / (h * w),
+                px.sum() / (h * w),
             )
     return out
+
+
+def rows(logits: torch.Tensor, mode: str) -> np.ndarray:
+    """Rows [N, C, 6] (score, box, area) from full-resolution logits [N, C + 1, H, W], each
+    category's pixels taken by ``region(..., mode)``."""
+
+    def pick(i: int, cat: int, mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        px = region(mask, mode)
+        return px, px
+
+    return _rows(logits, pick)
 
 
 def ceiling_rows(
@@ -97,26 +115,16 @@ def ceiling_rows(
     A category whose labelled pixels lie on no instance of it (a false detection, or one on
     another category's instance) keeps all of them, as the shipped rows do.
     """
-    n, c1, h, w = logits.shape
-    label = logits.argmax(1).numpy()
-    probs = logits.softmax(1).numpy()
-    out = np.zeros((n, c1 - 1, 6), np.float32)
-    for i in range(n):
-        for cat in np.unique(label[i]):
-            if cat == c1 - 1:
-                continue
-            px = label[i] == cat
-            ids = instance[i][px & (segmentation[i] == cat)]
-            boxed = px
-            if len(ids):
-                vals, counts = np.unique(ids, return_counts=True)
-                own = instance[i] == vals[int(np.argmax(counts))]
-                px = px & own
-                boxed = own if true_box else px
-            ys, xs = np.nonzero(boxed)
-            box = (xs.min() / w, ys.min() / h, (xs.max() + 1) / w, (ys.max() + 1) / h)
-            out[i, cat] = (probs[i, cat][px].mean(), *box, px.sum() / (h * w))
-    return out
+
+    def pick(i: int, cat: int, px: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        ids = instance[i][px & (segmentation[i] == cat)]
+        if not len(ids):
+            return px, px
+        vals, counts = np.unique(ids, return_counts=True)
+        own = instance[i] == vals[int(np.argmax(counts))]
+        return px & own, own if true_box else px & own
+
+    return _rows(logits, pick)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

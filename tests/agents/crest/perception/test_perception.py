@@ -5,6 +5,7 @@ test_from_pixels.py)."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -38,6 +39,14 @@ def frames() -> dict:
     return dataset.generate(
         "val", frames_per_scene=6, size=32, scenes=["kitchen_21"], seed=3, progress=False
     )
+
+
+def _train_and_val(tmp_path: Path, frames: dict) -> Path:
+    """A data folder whose train and val splits are both ``frames``."""
+    data = tmp_path / "data"
+    dataset.save(data / "train.npz", frames)
+    dataset.save(data / "val.npz", frames)
+    return data
 
 
 def test_dataset_is_deterministic_and_its_labels_agree(frames, tmp_path):
@@ -145,9 +154,7 @@ def test_backbone_weights_load_into_the_agents_light_cnn(tmp_path):
 
 
 def test_detector_training_writes_a_loadable_file_and_resumes(tmp_path, frames, monkeypatch):
-    data = tmp_path / "data"
-    dataset.save(data / "train.npz", frames)
-    dataset.save(data / "val.npz", frames)
+    data = _train_and_val(tmp_path, frames)
     work, out = tmp_path / "work", tmp_path / "det.pt"
     kw = {"epochs": 2, "batch_size": 4, "threads": 1, "work": work, "progress": False}
     real_val_loss, calls = det_train.val_loss, []
@@ -258,9 +265,7 @@ def test_favoured_categories_are_drawn_more_often_by_the_near_frames():
 
 
 def test_detector_training_can_start_from_another_detectors_weights(tmp_path, frames):
-    data = tmp_path / "data"
-    dataset.save(data / "train.npz", frames)
-    dataset.save(data / "val.npz", frames)
+    data = _train_and_val(tmp_path, frames)
     start = tmp_path / "start.pt"
     random_detector(32, seed=7).save(start)
     kw = {"epochs": 1, "batch_size": 4, "threads": 1, "progress": False}
@@ -378,9 +383,7 @@ def test_a_box_head_reports_the_largest_instance_where_regions_merge_two():
 
 
 def test_a_box_head_starts_fresh_on_a_detectors_weights_and_round_trips(tmp_path, frames):
-    data = tmp_path / "data"
-    dataset.save(data / "train.npz", frames)
-    dataset.save(data / "val.npz", frames)
+    data = _train_and_val(tmp_path, frames)
     start = tmp_path / "start.pt"
     random_detector(32, seed=7).save(start)
     kw = {"epochs": 1, "batch_size": 4, "threads": 1, "progress": False}
