@@ -1,8 +1,9 @@
 """Labelled frames for the learned detector: mjnav renders with every label for free.
 
 A split's frames come from random reachable lattice poses (every heading and every horizon) of
-that split's scenes: ``train`` frames from the 80 train scenes, ``val`` and ``test`` frames from
-the val and test scenes, so the detector is scored on rooms it never saw. Each frame keeps
+that split's scenes: ``train`` frames from the 80 train scenes (or from as many procedural rooms
+as asked for, ``--procedural``), ``val`` and ``test`` frames from the val and test scenes, so the
+detector is scored on rooms it never saw. Each frame keeps
 
 - ``rgb`` uint8 [N, S, S, 3], the env's egocentric image;
 - ``instance`` int16 [N, S, S], the target-instance id per pixel (per scene), -1 elsewhere;
@@ -77,13 +78,17 @@ def scene_frames(
     Returns:
         The per-frame arrays of the module docstring (without ``scene``).
     """
-    from mjnav.catalog import CATEGORIES, parse_name
+    from mjnav.catalog import CATEGORIES, is_procedural, kind_of, parse_name
     from mjnav.env import World
     from mjnav.observations import detections
     from mjnav.rules import PITCH_LEVELS, PITCH_STEP, YAW_STEP, LatticePose
 
-    kind, index = parse_name(name)
-    rng = np.random.default_rng([seed, sum(map(ord, kind)), index])
+    if is_procedural(name):  # a stream of its own, apart from every catalogue room's
+        kind, room = kind_of(name), int(name.rpartition("_p")[2])
+        rng = np.random.default_rng([seed, sum(map(ord, kind)), 0, room])
+    else:
+        kind, index = parse_name(name)
+        rng = np.random.default_rng([seed, sum(map(ord, kind)), index])
     world = World(name, size)
     try:
         sim, nav, table = world.sim, world.nav, world.sensors.category_table
@@ -178,6 +183,7 @@ def generate(
     progress: bool = True,
     near: float = 0.0,
     favour: Sequence[str] = (),
+    procedural: int | None = None,
 ) -> dict[str, Any]:
     """All frames of one split, scene after scene.
 
@@ -190,19 +196,30 @@ def generate(
         progress: Show a tqdm bar on stderr.
         near: Fraction of frames taken near a target (``scene_frames``).
         favour: Categories the near frames draw more often (``scene_frames``).
+        procedural: ``train`` only: the frames come from this many procedural rooms of each
+            kind (``kitchen_p0`` .. ``kitchen_p{N-1}``, and so on; never a catalogue room, so
+            never a val or test one) instead of the 80 catalogue train rooms.
 
     Returns:
         The arrays of the module docstring plus ``scenes``, ``size`` and ``seed``.
 
     Raises:
-        ValueError: unknown split, a scene outside the split, a non-positive count or size, or
-            an unknown category in ``favour``.
+        ValueError: unknown split, a scene outside the split, a non-positive count or size, an
+            unknown category in ``favour``, or ``procedural`` outside ``train``, below 1 or
+            with ``scenes``.
     """
-    from mjnav.catalog import CATEGORIES, scene_names
+    from mjnav.catalog import CATEGORIES, KINDS, procedural_name, scene_names
 
     if split not in DEFAULT_FRAMES:
         raise ValueError(f"split must be one of {list(DEFAULT_FRAMES)}, got {split!r}")
     names = scene_names(split)
+    if procedural is not None:
+        if split != "train" or scenes is not None or procedural < 1:
+            raise ValueError(
+                "procedural rooms (a count of rooms per kind, >= 1) make the train split only, "
+                f"without scenes; got split {split!r}, procedural {procedural}, scenes {scenes}"
+            )
+        names = [procedural_name(kind, i) for kind in KINDS for i in range(procedural)]
     if scenes is not None:
         bad = [s for s in scenes if s not in names]
         if bad:
@@ -304,6 +321,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         "the category drawn uniformly (default 0: uniform poses only)",
     )
     p.add_argument(
+        "--procedural",
+        type=int,
+        default=None,
+        metavar="N",
+        help="train frames from N procedural rooms of each kind (kitchen_p0 .. kitchen_p{N-1}, "
+        "...) instead of the 80 catalogue train rooms (default: the catalogue's)",
+    )
+    p.add_argument(
         "--favour",
         default="",
         help=f"comma-separated categories that the near frames draw {FAVOUR_WEIGHT:g}x as often "
@@ -322,6 +347,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 seed=args.seed,
                 near=args.near,
                 favour=favour,
+                procedural=args.procedural,
             )
         except ValueError as err:
             print(f"error: {err}", file=sys.stderr)

@@ -83,6 +83,27 @@ def test_dataset_bad_input_is_refused_clearly(tmp_path):
         dataset.generate("val", scenes=["kitchen_01"], progress=False)
     with pytest.raises(FileNotFoundError, match=r"python -m agents\.crest\.perception\.dataset"):
         dataset.load(tmp_path / "nope.npz")
+    for bad in ({"split": "val", "procedural": 2}, {"split": "train", "procedural": 0}):
+        with pytest.raises(ValueError, match="procedural rooms"):
+            dataset.generate(bad.pop("split"), progress=False, **bad)
+
+
+def test_train_frames_from_procedural_rooms_are_reproducible_and_never_catalogue_rooms():
+    kw = dict(size=32, frames_per_scene=3, seed=5, progress=False, procedural=2)
+    data = dataset.generate("train", **kw)
+    names = [str(s) for s in data["scenes"]]
+    assert names == [
+        f"{k}_p{i}" for k in ("kitchen", "living_room", "bedroom", "bathroom") for i in range(2)
+    ]
+    assert data["rgb"].shape == (24, 32, 32, 3)
+    again = dataset.generate("train", **kw)
+    for key in dataset.ARRAYS:
+        np.testing.assert_array_equal(data[key], again[key], err_msg=key)
+    # Two rooms of one kind are two rooms: their frames differ.
+    assert not np.array_equal(data["rgb"][:3], data["rgb"][3:6])
+    for i in range(len(data["rgb"])):  # every frame's labels agree, as for catalogue rooms
+        cats = {int(c) for c in np.unique(data["segmentation"][i]) if c >= 0}
+        assert cats == set(np.flatnonzero(data["detections"][i, :, 0]).tolist())
 
 
 def test_rows_follow_the_ground_truth_layout_for_the_largest_region():
