@@ -199,18 +199,30 @@ def test_sigkills_at_random_moments_keep_every_committed_episode(tmp_path):
         rgb = data.get("/world/agent/camera/rgb", {}).get("episode", [])
         return {e: rgb.count(e) for e in set(rgb)}
 
+    def start(
+        path: Path, stderr: int | None = subprocess.DEVNULL
+    ) -> tuple[subprocess.Popen, float]:
+        """The recording, and the moment its ``.partial`` file got its first bytes."""
+        partial = Path(f"{path}.partial")
+        proc = subprocess.Popen([*cmd, "--out", str(path)], env=env, stderr=stderr)
+        end = time.monotonic() + 120
+        while time.monotonic() < end and not (partial.exists() and partial.stat().st_size):
+            time.sleep(0.01)
+        return proc, time.monotonic()
+
     whole = tmp_path / "whole.rrd"
-    subprocess.run([*cmd, "--out", str(whole)], env=env, check=True, timeout=600)
+    proc, began = start(whole, stderr=None)  # its errors show
+    assert proc.wait(timeout=600) == 0
+    # The kills land inside the writing window that this machine took for the whole run (a
+    # fixed delay let a fast machine finish first every time, and the test fail).
+    window = time.monotonic() - began
     want = frames(whole)
     rng, cut, finished = random.Random(33), 0, 0
     for k in range(kills):
         path = tmp_path / f"killed{k}.rrd"
         partial = Path(f"{path}.partial")
-        proc = subprocess.Popen([*cmd, "--out", str(path)], env=env, stderr=subprocess.DEVNULL)
-        end = time.monotonic() + 120
-        while time.monotonic() < end and not (partial.exists() and partial.stat().st_size):
-            time.sleep(0.01)
-        time.sleep(rng.uniform(0.0, 4.0))
+        proc, _ = start(path)
+        time.sleep(rng.uniform(0.0, 0.6 * window))
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         if path.exists():  # it finished before the kill
