@@ -31,9 +31,7 @@ line per (split, mode), a per-category table, and the test mAP when each categor
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -129,25 +127,15 @@ def ceiling_rows(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI (see the module docstring)."""
-    from agents.crest.perception import dataset
-    from agents.crest.perception.detector import Detector
-    from agents.crest.perception.evaluate import average_precision, objectnav_rates
+    from agents.crest.perception.evaluate import average_precision, objectnav_rates, predict_all
+    from agents.crest.tools import _detector_cli
     from mjnav.catalog import CATEGORIES
 
-    p = argparse.ArgumentParser(
-        prog="python -m agents.crest.tools.detector_boxes", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("--detector", default="models/perception/detector64b.pt")
-    p.add_argument("--data", default="runs/perception/data64", help="folder of val.npz, test.npz")
-    p.add_argument("--threads", type=int, default=2)
-    args = p.parse_args(argv)
-    torch.set_num_threads(args.threads)
-    det = Detector.load(args.detector)
+    det, args = _detector_cli.parse("agents.crest.tools.detector_boxes", __doc__, argv)
     ap: dict[tuple[str, str], dict[int, float]] = {}
     ceilings = ("instance*", "instance-box*")
     shown = (*MODES, *(("box-head",) if det.config.box_head else ()), *ceilings)
-    for split in ("val", "test"):
-        data = dataset.load(Path(args.data) / f"{split}.npz")
+    for split, data in _detector_cli.splits(args.data):
         logits = torch.cat(
             [det._forward(data["rgb"][i : i + 256])[0] for i in range(0, len(data["rgb"]), 256)]
         )
@@ -160,9 +148,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     true_box=mode == "instance-box*",
                 )
             elif mode == "box-head":
-                r = np.concatenate(
-                    [det(data["rgb"][i : i + 256]) for i in range(0, len(data["rgb"]), 256)]
-                )
+                r = predict_all(det, data["rgb"])
             else:
                 r = rows(logits, mode)
             m, ap[split, mode] = average_precision(r, data["detections"], int(data["size"]))

@@ -21,9 +21,7 @@ scores its label map, not its box head's grouping.
 
 from __future__ import annotations
 
-import argparse
 from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 import torch
@@ -67,22 +65,13 @@ def pick(scores: dict[tuple[bool, float], dict[str, float]]) -> tuple[bool, floa
 
 def main(argv: Sequence[str] | None = None) -> int:
     """CLI (see the module docstring)."""
-    from agents.crest.perception import dataset
-    from agents.crest.perception.detector import Detector, rows_from_logits
+    from agents.crest.perception.detector import rows_from_logits
     from agents.crest.perception.evaluate import average_precision, objectnav_rates
+    from agents.crest.tools import _detector_cli
 
-    p = argparse.ArgumentParser(
-        prog="python -m agents.crest.tools.detector_tta", description=__doc__.split("\n")[0]
-    )
-    p.add_argument("--detector", default="models/perception/detector64b.pt")
-    p.add_argument("--data", default="runs/perception/data64", help="folder of val.npz, test.npz")
-    p.add_argument("--threads", type=int, default=2)
-    args = p.parse_args(argv)
-    torch.set_num_threads(args.threads)
-    det = Detector.load(args.detector)
+    det, args = _detector_cli.parse("agents.crest.tools.detector_tta", __doc__, argv)
     scores: dict[str, dict[tuple[bool, float], dict[str, float]]] = {}
-    for split in ("val", "test"):
-        data = dataset.load(Path(args.data) / f"{split}.npz")
+    for split, data in _detector_cli.splits(args.data):
         scores[split] = {}
         for flip in (False, True):
             for bias in BIASES:
