@@ -117,6 +117,21 @@ def is_procedural(name: str) -> bool:
     )
 
 
+def parse_procedural(name: str) -> tuple[str, int]:
+    """Split ``kitchen_p42`` into ("kitchen", 42): the inverse of ``procedural_name``.
+
+    Raises:
+        ValueError: for a name that is not a procedural room's or house's.
+    """
+    if not is_procedural(name):
+        raise ValueError(
+            f"not a procedural room: {name!r}; procedural rooms are named '{{kind}}_p{{seed}}' "
+            f"with kind in {[*KINDS, HOUSE]} and 0 <= seed < 2**63 (e.g. 'kitchen_p42')"
+        )
+    kind, _, seed = name.rpartition("_p")
+    return kind, int(seed)
+
+
 def kind_of(name: str) -> str:
     """The kind of a catalogue room (``kitchen_07``) or a procedural one (``kitchen_p42``).
 
@@ -124,7 +139,7 @@ def kind_of(name: str) -> str:
         ValueError: for any other name, naming both forms.
     """
     if is_procedural(name):
-        return name.rpartition("_p")[0]
+        return parse_procedural(name)[0]
     try:
         return parse_name(name)[0]
     except ValueError:

@@ -18,6 +18,7 @@ from mjnav.catalog import (
     PROCEDURAL_SEEDS,
     is_procedural,
     kind_of,
+    parse_procedural,
     procedural_name,
     scene_names,
     stream_kinds,
@@ -28,6 +29,11 @@ from mjnav.layout import plan, problems, targets_present
 def test_names_and_streams():
     assert procedural_name("living_room", 42) == "living_room_p42"
     assert kind_of("living_room_p42") == "living_room" and kind_of("bedroom_07") == "bedroom"
+    assert parse_procedural("living_room_p42") == ("living_room", 42)
+    assert parse_procedural(f"house_p{PROCEDURAL_SEEDS - 1}") == ("house", PROCEDURAL_SEEDS - 1)
+    for name in ("kitchen_p01", "kitchen_07", "attic_p3"):
+        with pytest.raises(ValueError, match="not a procedural room"):
+            parse_procedural(name)
     assert is_procedural("kitchen_p0") and is_procedural(f"kitchen_p{PROCEDURAL_SEEDS - 1}")
     for name in ("kitchen_p01", f"kitchen_p{PROCEDURAL_SEEDS}", "kitchen_p", "attic_p3", "p3"):
         assert not is_procedural(name)

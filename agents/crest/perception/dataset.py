@@ -78,13 +78,13 @@ def scene_frames(
     Returns:
         The per-frame arrays of the module docstring (without ``scene``).
     """
-    from mjnav.catalog import CATEGORIES, is_procedural, kind_of, parse_name
+    from mjnav.catalog import CATEGORIES, is_procedural, parse_name, parse_procedural
     from mjnav.env import World
     from mjnav.observations import detections
     from mjnav.rules import PITCH_LEVELS, PITCH_STEP, YAW_STEP, LatticePose
 
     if is_procedural(name):  # a stream of its own, apart from every catalogue room's
-        kind, room = kind_of(name), int(name.rpartition("_p")[2])
+        kind, room = parse_procedural(name)
         rng = np.random.default_rng([seed, sum(map(ord, kind)), 0, room])
     else:
         kind, index = parse_name(name)

@@ -381,7 +381,7 @@ def _worker_house(spec: BenchSpec) -> dict[str, Any]:
 
     if not spec.house:
         return {}
-    from mjnav.catalog import HOUSE, procedural_name
+    from mjnav.catalog import HOUSE, parse_procedural, procedural_name
 
     actions = action_sequence(spec.steps, spec.seed)
     out: dict[str, Any] = {"house": spec.house}
@@ -397,7 +397,7 @@ def _worker_house(spec: BenchSpec) -> dict[str, Any]:
     out["house_reset_optimal_ms"] = median(times)
     out["house_reset_optimal_max_ms"] = max(times)
     # Memory per kept house, and a switch between two of them.
-    seed = int(spec.house.rpartition("_p")[2])
+    seed = parse_procedural(spec.house)[1]
     others = [procedural_name(HOUSE, seed + 1 + k) for k in range(HOUSES_KEPT)]
     rss0 = _rss_now_mb()
     for k, name in enumerate(others):
