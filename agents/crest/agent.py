@@ -17,7 +17,7 @@ from agents.crest.perception.wrapper import (
 )
 from agents.crest.rl import checkpoint as ckpt
 from agents.crest.rl.acting import CrestAgent
-from agents.crest.rl.envs import OBSERVATIONS
+from agents.crest.rl.envs import OBSERVATIONS, policy_image_size
 from mjnav import Action
 from mjnav.observations import observation_space
 
@@ -25,9 +25,9 @@ __all__ = ["CrestAgent", "load_agent", "policy_space"]
 
 
 def policy_space(doc: dict[str, Any], detector: Detector | None = None) -> spaces.Dict:
-    """The observation space a checkpoint's policy was built for (rgb at its render size, and
+    """The observation space a checkpoint's policy was built for (rgb at the policy's size, and
     the learned detector's ``detections`` and ``detection_features`` if it used one)."""
-    space = observation_space(OBSERVATIONS, int(doc["env"]["render_size"]))
+    space = observation_space(OBSERVATIONS, policy_image_size(doc["env"]))
     return with_detector_space(space, detector)
 
 
@@ -66,7 +66,7 @@ def load_agent(
                 f"the env lacks observations {missing} that checkpoint {path} needs "
                 f"({list(policy.obs_keys)}); create it with observations={tuple(policy.obs_keys)}"
             )
-    size = int(doc["env"]["render_size"])
+    size = policy_image_size(doc["env"])
     return CrestAgent(
         policy, image_size=(size, size), deterministic=deterministic, perception=detector
     )

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import Tensor, nn
 
 from agents.crest.model.backbones import build_backbone
@@ -57,6 +58,19 @@ def rgb_to_input(rgb: Tensor) -> Tensor:
     mean = torch.tensor(IMAGENET_MEAN, device=x.device).view(1, 3, 1, 1)
     std = torch.tensor(IMAGENET_STD, device=x.device).view(1, 3, 1, 1)
     return (x - mean) / std
+
+
+def resize_rgb(rgb: Tensor, size: tuple[int, int]) -> Tensor:
+    """Resize uint8 images [B, H, W, 3] to ``size`` (area interpolation, rounded to uint8).
+
+    The one resize between a rendered frame and a policy of another size: the agent's
+    (``CrestAgent``) and the training envs' (``LearnedDetections(policy_size=...)``), so that a
+    policy trained on resized frames is scored on the very same pixels.
+    """
+    if tuple(rgb.shape[1:3]) == tuple(size):
+        return rgb
+    x = F.interpolate(rgb.permute(0, 3, 1, 2).float(), size=size, mode="area")
+    return x.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).contiguous()
 
 
 def feature_grid(backbone: nn.Module, height: int, width: int) -> tuple[int, int]:

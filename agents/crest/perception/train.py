@@ -39,9 +39,17 @@ from mjnav.fileio import BadFileError
 
 
 def targets(segmentation: np.ndarray, num_categories: int) -> Tensor:
-    """Per-pixel class indices int64: the category, or ``num_categories`` for background."""
-    t = torch.from_numpy(segmentation.astype(np.int64))
-    return torch.where(t < 0, num_categories, t)
+    """Per-pixel class indices: the category, or ``num_categories`` for background.
+
+    Held as uint8 (23 classes fit) and widened to int64 per batch by the loops that feed the
+    loss: 144 000 frames at 96 px are 1.3 GB so, and were 10.6 GB (three times over while
+    being made) as int64.
+    """
+    if num_categories > 254:
+        raise ValueError(f"at most 254 categories fit a uint8 target, got {num_categories}")
+    t = segmentation.astype(np.uint8)  # -1 (background) wraps to 255: replaced next
+    t[segmentation < 0] = num_categories
+    return torch.from_numpy(t)
 
 
 def class_weights(target: Tensor, num_classes: int, power: float = 0.25) -> Tensor:
@@ -174,7 +182,7 @@ def val_loss(
     total, box, n = 0.0, 0.0, 0
     for i in range(0, len(rgb), batch):
         out = net(rgb_to_input(rgb[i : i + batch]))
-        loss, _ = loss_fn(out.logits, target[i : i + batch], weight)
+        loss, _ = loss_fn(out.logits, target[i : i + batch].long(), weight)
         total += float(loss) * len(out.logits)
         if with_box:
             box += float(box_loss(out.boxes, instance[i : i + batch])) * len(out.logits)
@@ -213,7 +221,10 @@ def _frames(split: Any, config: DetectorConfig) -> tuple[Tensor, Tensor, Tensor 
     """
     size = int(split["size"])
     if config.image_size != size:
-        raise ValueError(f"data is {size} px but the config wants {config.image_size}")
+        raise ValueError(
+            f"data is {size} px but the config wants {config.image_size} (to fine-tune a "
+            "detector at the data's size, add --resize)"
+        )
     instance = torch.from_numpy(split["instance"]) if config.box_head else None
     rgb = torch.from_numpy(split["rgb"])
     return rgb, targets(split["segmentation"], config.num_categories), instance
@@ -275,7 +286,7 @@ def _epoch(
     run = 0.0
     for k in range(steps):
         idx = order[k * batch_size : (k + 1) * batch_size]
-        x, y = rgb[idx], tgt[idx]
+        x, y = rgb[idx], tgt[idx].long()
         flip = torch.rand(len(idx)) < 0.5
         x = torch.where(flip[:, None, None, None], x.flip(2), x)
         y = torch.where(flip[:, None, None], y.flip(2), y)
@@ -316,6 +327,7 @@ def train(
     init_from: str | Path | None = None,
     backbone: str = "light",
     box_head: bool = False,
+    resize: bool = False,
 ) -> Detector:
     """Train a detector and write it to ``out``.
 
@@ -340,6 +352,10 @@ def train(
         box_head: Give the network a box head (``DetectorConfig.box_head``); with an
             ``init_from`` detector that has none, the head starts fresh on its weights. With a
             ``config``, that config decides (a ``config`` without a head refuses it).
+        resize: With ``init_from``: fine-tune at the data's image size when the detector was
+            trained at another (the network is fully convolutional, so the same weights read
+            any size; e.g. detector64q's weights starting a 96 px detector). Without it a size
+            mismatch is refused, as a mistaken data folder is the likelier cause.
 
     Returns:
         The trained detector.
@@ -359,6 +375,8 @@ def train(
         start = start_from.config
         if box_head and not start.box_head:  # the head is added, on the detector's weights
             start = replace(start, box_head=True)
+        if resize:  # the same weights, read at the data's size
+            start = replace(start, image_size=int(tr["size"]))
         if config is not None and config != start:
             raise ValueError(f"init_from {init_from} has config {start}, not {config}")
         config = start
@@ -388,6 +406,10 @@ def train(
         else {"path": str(init_from), "sha256": file_sha256(init_from)},
         # None without a box head (so a last.pt made before the option existed still resumes).
         "box_head": True if config.box_head else None,
+        # None unless the init_from detector was trained at another size.
+        "resized_from": start_from.config.image_size
+        if start_from is not None and start_from.config.image_size != config.image_size
+        else None,
     }
     start = _resume(last, net, opt, sched, run_args) if resume else 0
     t_start = time.perf_counter()
@@ -445,6 +467,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="start from this detector file's weights (a fine-tune; same architecture and size)",
     )
     p.add_argument(
+        "--resize",
+        action="store_true",
+        help="with --init-from: fine-tune at the data's image size when the detector was "
+        "trained at another (its weights are size-free: the network is fully convolutional)",
+    )
+    p.add_argument(
         "--backbone",
         default="light",
         choices=BACKBONES,
@@ -475,6 +503,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             init_from=args.init_from,
             backbone=args.backbone,
             box_head=args.box_head,
+            resize=args.resize,
         )
     except (FileNotFoundError, ValueError) as err:
         print(f"error: {err}", file=sys.stderr)

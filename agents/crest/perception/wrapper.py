@@ -16,8 +16,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch
 from gymnasium import spaces
 
+from agents.crest.model.global_feature import resize_rgb
 from agents.crest.perception.detector import Detector
 from agents.crest.repo import file_sha256, repo_path
 
@@ -170,6 +172,9 @@ class LearnedDetections(gym.Wrapper):
         backbone_map: Also observe the detector's backbone map as ``rgb_features``: an agent
             whose frozen global-feature CNN is this detector's backbone then skips its own CNN
             pass (the trainer turns it on when that holds, ``shares_backbone_map``).
+        policy_size: Observe ``rgb`` area-resized to this side after the detector has read the
+            rendered frame (``resize_rgb``, the agent's own resize), so a detector can read
+            more pixels than the policy (``TrainConfig.policy_size``); None keeps the frame.
     """
 
     def __init__(
@@ -178,13 +183,27 @@ class LearnedDetections(gym.Wrapper):
         detector: Detector | str | os.PathLike[str],
         cache: PoseCache | None = None,
         backbone_map: bool = False,
+        policy_size: int | None = None,
     ) -> None:
         super().__init__(env)
         self.detector = detector if isinstance(detector, Detector) else Detector.load(detector)
         self.backbone_map = backbone_map
-        self.observation_space = with_detector_space(
-            env.observation_space, self.detector, backbone_map
-        )
+        space = with_detector_space(env.observation_space, self.detector, backbone_map)
+        rendered = space["rgb"].shape
+        if policy_size is not None and policy_size != rendered[0]:
+            if backbone_map:
+                raise ValueError("backbone_map needs the policy to read the rendered frame")
+            if not 1 <= policy_size <= rendered[0]:
+                raise ValueError(
+                    f"policy_size must be in 1..{rendered[0]} (the rendered side), "
+                    f"got {policy_size}"
+                )
+            rgb = spaces.Box(0, 255, (policy_size, policy_size, rendered[2]), np.uint8)
+            space = spaces.Dict({**space.spaces, "rgb": rgb})
+        else:
+            policy_size = None
+        self.observation_space = space
+        self.policy_size = policy_size
         self.cache = cache
 
     def reset(self, **kwargs: Any) -> tuple[dict[str, Any], dict[str, Any]]:
@@ -228,6 +247,9 @@ class LearnedDetections(gym.Wrapper):
                 self.cache.put(key, got)
         # Copies: an observation never shares memory with the cache (nor with the last one).
         out = {**observation, "detections": got[0].copy(), FEATURES_KEY: got[1].copy()}
+        if self.policy_size is not None:
+            side = (self.policy_size, self.policy_size)
+            out["rgb"] = resize_rgb(torch.as_tensor(rgb)[None], side)[0].numpy()
         if self.backbone_map:
             out[MAP_KEY] = got[2].copy()
         return out

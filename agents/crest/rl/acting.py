@@ -7,8 +7,8 @@ from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
+from agents.crest.model.global_feature import resize_rgb
 from agents.crest.model.recurrent import RecurrentPolicy
 from agents.crest.perception.detector import Detector
 from agents.crest.perception.wrapper import FEATURES_KEY, apply_detector
@@ -60,13 +60,8 @@ class CrestAgent:
                     f"create the env with observations including {key!r}"
                 )
             v = torch.as_tensor(np.asarray(obs[key]))[None]
-            if (
-                key == "rgb"
-                and self.image_size is not None
-                and tuple(v.shape[1:3]) != self.image_size
-            ):
-                v = F.interpolate(v.permute(0, 3, 1, 2).float(), size=self.image_size, mode="area")
-                v = v.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1)
+            if key == "rgb" and self.image_size is not None:
+                v = resize_rgb(v, self.image_size)
             batch[key] = v
         start = torch.tensor([self._start])
         res = self.policy.act(

@@ -125,6 +125,9 @@ def _layout_problem(doc: dict[str, Any]) -> str | None:
     size = env.get("render_size")
     if isinstance(size, bool) or not isinstance(size, int) or size < 1:
         return f"env render_size is {size!r}, not a positive int"
+    policy = env.get("policy_size", size)
+    if isinstance(policy, bool) or not isinstance(policy, int) or not 1 <= policy <= size:
+        return f"env policy_size is {policy!r}, not a positive int up to render_size {size}"
     scenes = env.get("scenes")
     if not isinstance(scenes, list | tuple) or not all(isinstance(n, str) for n in scenes):
         return f"env scenes is {scenes!r}, not a list of scene names"

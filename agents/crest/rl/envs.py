@@ -54,6 +54,7 @@ def shares_backbone_map(cfg: TrainConfig, detector: Any) -> bool:
         and weights is not None
         and repo_path(weights).resolve() == repo_path(cfg.perception).resolve()
         and detector.config.image_size == cfg.render_size
+        and cfg.policy_image_size == cfg.render_size
     )
 
 
@@ -70,6 +71,7 @@ def _make_env(
     perception_cache_mb: int = 0,
     perception_map: bool = False,
     procedural_episodes: int = 1,
+    policy_size: int | None = None,
 ) -> gym.Env:
     """Env factory run inside each worker process (module level: picklable for ``spawn``).
 
@@ -78,8 +80,10 @@ def _make_env(
     With ``pin`` (the number of envs) env ``index`` trains on ``scenes[index::pin]`` only and
     keeps all of them compiled (``TrainConfig.pin_scenes``). ``perception_cache_mb`` > 0 shares
     a ``PoseCache`` of that many MB between the process's envs; ``perception_map`` adds the
-    detector's backbone map (``shares_backbone_map``). ``scenes`` may be a stream's name
-    (``"procedural"``): the env then draws a new room every ``procedural_episodes`` episodes.
+    detector's backbone map (``shares_backbone_map``); ``policy_size`` resizes the ``rgb`` the
+    policy gets once the detector has read the rendered frame (``TrainConfig.policy_size``).
+    ``scenes`` may be a stream's name (``"procedural"``): the env then draws a new room every
+    ``procedural_episodes`` episodes.
     """
     stream = isinstance(scenes, str)
     if pin and not stream and len(scenes) > pin:
@@ -115,7 +119,9 @@ def _make_env(
             else None
         )
         detector = _process_detector(perception, perception_sha256)
-        env = LearnedDetections(env, detector, cache, backbone_map=perception_map)
+        env = LearnedDetections(
+            env, detector, cache, backbone_map=perception_map, policy_size=policy_size
+        )
     return env
 
 
@@ -149,8 +155,11 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
         perception_cache_mb=cfg.perception_cache_mb,
         perception_map=share,
         procedural_episodes=cfg.procedural_episodes,
+        policy_size=cfg.policy_size,
     )
-    space = with_detector_space(observation_space(OBSERVATIONS, cfg.render_size), detector, share)
+    space = with_detector_space(
+        observation_space(OBSERVATIONS, cfg.policy_image_size), detector, share
+    )
     workers = 0 if cfg.vectorization == "sync" else -(-cfg.num_envs // cfg.envs_per_worker)
     return WorkerVecEnv(
         functools.partial(fn, worker=workers > 0),
@@ -165,15 +174,27 @@ def make_vec_env(cfg: TrainConfig, scene_names: tuple[str, ...]) -> WorkerVecEnv
 def env_record(
     cfg: TrainConfig, perception: dict[str, Any], scene_names: Sequence[str]
 ) -> dict[str, Any]:
-    """What a checkpoint records of its envs (``doc["env"]``): image size, observations, the
-    learned detector (``perception_record``), the training scenes and the episode limit."""
+    """What a checkpoint records of its envs (``doc["env"]``): the rendered image size and the
+    policy's (``policy_size``, only when it differs: ``policy_image_size`` reads it),
+    observations, the learned detector (``perception_record``), the training scenes and the
+    episode limit."""
+    sizes: dict[str, Any] = {"render_size": cfg.render_size}
+    if cfg.policy_image_size != cfg.render_size:
+        sizes["policy_size"] = cfg.policy_image_size
     return {
-        "render_size": cfg.render_size,
+        **sizes,
         "observations": list(OBSERVATIONS),
         **perception,
         "scenes": list(scene_names),
         "max_episode_steps": cfg.max_episode_steps,
     }
+
+
+def policy_image_size(env: dict[str, Any]) -> int:
+    """The side of the rgb a checkpoint's policy reads, from its ``doc["env"]``: its
+    ``policy_size``, else its ``render_size`` (the env renders at ``render_size`` and the
+    agent resizes the frame after its detector has read it)."""
+    return int(env.get("policy_size", env["render_size"]))
 
 
 def make_eval_env(

@@ -38,7 +38,7 @@ class PeriodicEval:
         return self._env
 
     def agent(self, policy: Any) -> CrestAgent:
-        size = (self.cfg.render_size,) * 2
+        size = (self.cfg.policy_image_size,) * 2
         return CrestAgent(policy, image_size=size, perception=self.detector)
 
     def validate(self, policy: Any) -> dict[str, Any]:

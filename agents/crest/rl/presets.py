@@ -73,6 +73,12 @@ class TrainConfig:
         "(a new room costs ~200 ms to build, half a 50-step training episode here)",
     )
     render_size: int = option(224, "egocentric image side in pixels")
+    policy_size: int | None = option(
+        None,
+        "side of the rgb the policy reads (None: render_size). Smaller, with a learned "
+        "detector: the env renders at render_size, the detector reads that frame, and the "
+        "policy gets it area-resized to policy_size (a detector input above the policy's)",
+    )
     pin_scenes: bool = option(
         False,
         "env i trains on scenes[i::num_envs] only and keeps them all compiled, so a reset "
@@ -166,6 +172,11 @@ class TrainConfig:
     device: str = option("auto", "auto (cuda when available), cpu or cuda")
 
     @property
+    def policy_image_size(self) -> int:
+        """The side of the rgb the policy reads: ``policy_size``, or ``render_size``."""
+        return self.render_size if self.policy_size is None else self.policy_size
+
+    @property
     def is_stream(self) -> bool:
         """Whether ``scenes`` is a stream of new rooms (``mjnav.catalog.stream_kinds``): each
         env draws its rooms at reset from its own seed, never a catalogue scene."""
@@ -231,10 +242,23 @@ class TrainConfig:
             "max_episode_steps",
             "eval_max_steps",
             "rollout_threads",
+            "policy_size",
         ):
             v = getattr(self, name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
                 raise ValueError(f"{name} must be a positive int or None, got {v!r}")
+        if self.policy_size is not None:
+            if self.policy_size > self.render_size:
+                raise ValueError(
+                    f"policy_size ({self.policy_size}) must be at most render_size "
+                    f"({self.render_size}): a policy reads the rendered frame or a smaller one"
+                )
+            if self.policy_size < self.render_size and self.perception == "gt":
+                raise ValueError(
+                    f"policy_size {self.policy_size} < render_size {self.render_size} serves a "
+                    "learned detector's larger input (--perception FILE); with ground-truth "
+                    "detections render at the policy's size instead"
+                )
         if self.num_envs % self.minibatches:
             raise ValueError(
                 f"num_envs ({self.num_envs}) must be divisible by minibatches "
@@ -352,6 +376,7 @@ STRUCTURAL_FIELDS: tuple[str, ...] = (
     "variant",
     "model",
     "render_size",
+    "policy_size",
     "perception",
     "init_from",
 )

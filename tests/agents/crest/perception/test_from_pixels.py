@@ -228,3 +228,51 @@ def test_workers_hand_the_policy_the_detectors_backbone_map(tmp_path):
     argv += [str(det_path), "--model", f"backbone_weights={det_path}"]
     assert train.main(argv) == 0
     assert ckpt.load(out / "last.pt")["step"] == 32
+
+
+def test_a_detector_can_read_more_pixels_than_the_policy(tmp_path, capsys):
+    """``--policy-size``: the env renders at ``render_size`` for the detector, and the policy
+    reads that frame area-resized (``resize_rgb``) in training, in the checkpoint's agent and in
+    ``mjnav eval``; the detector's rows are those of the full-size frame."""
+    from agents.crest.model.global_feature import resize_rgb
+    from agents.crest.rl.presets import resolve
+
+    det = random_detector(64)
+    env = gym.make(
+        mjnav.ENV_ID, scenes="bathroom_07", observations=("rgb", "target"), render_size=64
+    )
+    try:
+        full = LearnedDetections(env, det)
+        obs_full, _ = full.reset(seed=0)
+        small = LearnedDetections(env, det, policy_size=32)
+        assert small.observation_space["rgb"].shape == (32, 32, 3)
+        obs, _ = small.reset(seed=0)
+        assert small.observation_space.contains(obs)
+        np.testing.assert_array_equal(obs["detections"], obs_full["detections"])
+        want = resize_rgb(torch.as_tensor(obs_full["rgb"])[None], (32, 32))[0].numpy()
+        np.testing.assert_array_equal(obs["rgb"], want)
+        with pytest.raises(ValueError, match=r"policy_size must be in 1\.\.64"):
+            LearnedDetections(env, det, policy_size=65)
+    finally:
+        env.close()
+    with pytest.raises(ValueError, match="must be at most render_size"):
+        resolve("quick", {"render_size": 32, "policy_size": 64})
+    with pytest.raises(ValueError, match="learned detector's larger input"):
+        resolve("quick", {"render_size": 64, "policy_size": 32})
+
+    det_path = det.save(tmp_path / "det64.pt")
+    out = tmp_path / "run"
+    argv = [*TINY_TRAIN_ARGV, "--out", str(out), "--total-steps", "32", "--render-size", "64"]
+    argv += ["--policy-size", "32", "--perception", str(det_path)]
+    assert train.main(argv) == 0
+    doc = ckpt.load(out / "last.pt")
+    assert (doc["env"]["render_size"], doc["env"]["policy_size"]) == (64, 32)
+    agent = load_agent(out / "last.pt")
+    assert agent.image_size == (32, 32)
+    ev = ["--checkpoint", str(out / "last.pt"), "--episodes", "1", "--max-steps", "3", "--quiet"]
+    assert crest_eval.main(ev) == 0
+    # A resume keeps the policy's size: it fixes the network's input.
+    again = [*TINY_TRAIN_ARGV, "--out", str(out), "--resume", "--render-size", "64"]
+    again += ["--policy-size", "16"]
+    assert train.main(again) == 2
+    assert "different policy_size" in capsys.readouterr().err

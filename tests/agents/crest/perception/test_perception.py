@@ -308,6 +308,28 @@ def test_detector_training_can_start_from_another_detectors_weights(tmp_path, fr
         )
 
 
+def test_a_detector_fine_tuned_at_another_size_keeps_its_weights(tmp_path, frames):
+    """``resize=True``: a 64 px detector's weights start a 32 px one (the network is fully
+    convolutional); at a learning rate of ~0 it ends with the same weights, now at 32 px."""
+    data = _train_and_val(tmp_path, frames)
+    start = tmp_path / "d64.pt"
+    random_detector(64, seed=3).save(start)
+    kw = {"epochs": 1, "batch_size": 4, "threads": 1, "progress": False, "lr": 1e-12}
+    tuned = det_train.train(
+        data, tmp_path / "r.pt", work=tmp_path / "w", init_from=start, resize=True, **kw
+    )
+    assert tuned.config.image_size == 32 and tuned.meta["resized_from"] == 64
+    for k, v in Detector.load(start).net.state_dict().items():
+        torch.testing.assert_close(tuned.net.state_dict()[k], v, atol=1e-6, rtol=0, msg=k)
+    rows, _ = Detector.load(tmp_path / "r.pt").predict(frames["rgb"][:2])
+    assert rows.shape == (2, 22, 6)
+    # The same size needs no resize and records none.
+    same = det_train.train(
+        data, tmp_path / "s.pt", work=tmp_path / "s", init_from=tmp_path / "r.pt", **kw
+    )
+    assert same.meta["resized_from"] is None
+
+
 def test_a_detector_on_the_pretrained_efficientnet_trunk(tmp_path):
     """``DetectorConfig(backbone="efficientnet_lite0")``: the wheel's ImageNet weights in the
     trunk, the same outputs as the light CNN's at its own widths (stride-16 map of 112
