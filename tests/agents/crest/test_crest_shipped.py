@@ -45,18 +45,21 @@ def test_shipped_agent_is_weights_only_small_and_beats_random_3x_on_val():
 @pytest.mark.parametrize(
     ("name", "min_recall"),
     # detector64: the earlier agents' (all 2 000 test frames: recall 0.882, false 0.016; here
-    # 0.825); detector64q: the shipped pixel agent's (0.957, 0.014; here 0.95, 38 of 40).
-    [("detector64.pt", 0.7), ("detector64q.pt", 0.9)],
+    # 0.825); detector64q: stage 4's (0.957, 0.014; here 0.95, 38 of 40); detector96q: the
+    # shipped pixel agent's, at 96 px (all 2 000 test frames: 0.986, 0.017).
+    [("detector64.pt", 0.7), ("detector64q.pt", 0.9), ("detector96q.pt", 0.9)],
 )
 def test_shipped_detector_on_unseen_test_scene_frames(name, min_recall):
     path = DETECTOR.with_name(name)
     det = Detector.load(path)
     assert path.stat().st_size <= 20 * 2**20 and det.meta["commit"]
+    size = det.config.image_size
     frames = dataset.generate(
         "test",
         frames_per_scene=40,
         scenes=["kitchen_26", "bedroom_27", "bathroom_28"],
         seed=7,
+        size=size,
         progress=False,
     )
     rows = det(frames["rgb"])
@@ -64,7 +67,7 @@ def test_shipped_detector_on_unseen_test_scene_frames(name, min_recall):
     assert rates["false_detection_rate"] <= 0.05
     assert rates["visible_pairs"] >= 30  # these 120 frames hold 40 (seed 7)
     assert rates["recall_at_success"] >= min_recall
-    m, _ = det_eval.average_precision(rows, frames["detections"], 64)
+    m, _ = det_eval.average_precision(rows, frames["detections"], size)
     assert m >= 0.2
 
 
